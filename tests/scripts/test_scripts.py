@@ -1,0 +1,43 @@
+"""Each script imported and run small."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+
+SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
+
+
+def load(name):
+    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_link_modes_writes_table_figures_and_vtu(tmp_path, capsys):
+    assert load("link_modes").main(["--mesh", "coarse", "--n", "6", "--out", str(tmp_path)]) == 0
+    for f in ("modes.json", "link.vtu", "fig12_mesh.png", "fig13_modes.png"):
+        assert (tmp_path / f).stat().st_size > 0
+    data = json.loads((tmp_path / "modes.json").read_text())
+    assert len(data["consistent_hz"]) == 6
+    assert "Table I" in capsys.readouterr().out
+    assert not list(tmp_path.glob("*.part"))
+
+
+def test_link_modes_bad_mesh_exits_2(tmp_path, capsys):
+    assert load("link_modes").main(["--mesh", "huge", "--out", str(tmp_path)]) == 2
+    assert "mesh = 'huge'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("repeat", [1])
+def test_bench_writes_json(tmp_path, repeat):
+    out = tmp_path / "bench.json"
+    out.write_text(json.dumps({"vehicle": {"kept": True}}))
+    assert load("bench").main(["--meshes", "coarse", "--n", "4", "--repeat", str(repeat),
+                               "--out", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert data["vehicle"] == {"kept": True}  # other sections are merged, not lost
+    row = data["fe_link"]["coarse"]
+    assert row["n_elements"] > 0 and row["mesh_s"] >= 0 and row["modes4_s"] > 0

@@ -1,0 +1,94 @@
+"""The parameter file: the paper's values, validation with messages that name the parameter."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from trackchain.fe_link.link import paper_reference
+from trackchain.params import (
+    LinkGeometry,
+    ParameterError,
+    default_config_path,
+    load_params,
+    with_changes,
+)
+
+SHARED = Path(__file__).resolve().parents[2] / "shared" / "reference" / "paper-tables.json"
+
+
+def test_packaged_file_holds_the_papers_link():
+    p = load_params()
+    ref = paper_reference()["vehicle"]
+    g = p.link.geometry
+    assert p.link.mass == ref["link_mass_kg"]
+    assert g.pitch == ref["link_pitch_m"]
+    assert g.width == ref["link_width_m"]
+    assert g.plate_length == ref["shoe_plate_length_m"]
+    assert g.grouser_count == 3
+    assert len(g.grouser_x) * 3 == ref["ground_points_per_link"]
+
+
+@pytest.mark.skipif(not SHARED.is_file(), reason="shared/ reference not beside the checkout")
+def test_packaged_paper_tables_match_the_shared_reference():
+    assert paper_reference() == json.loads(SHARED.read_text())
+
+
+def test_unknown_key_is_refused(tmp_path):
+    f = tmp_path / "p.toml"
+    f.write_text(default_config_path().read_text().replace("pitch = 0.175", "pich = 0.175"))
+    with pytest.raises(ParameterError, match=r"unknown parameter link\.geometry\.pich"):
+        load_params(f)
+
+
+@pytest.mark.parametrize("field, value, match", [
+    ("plate_thickness", -0.01, r"link\.geometry\.plate_thickness = -0\.01: must be a finite"),
+    ("width", 0.0, r"link\.geometry\.width = 0\.0"),
+    ("pitch", 0.25, r"link\.geometry\.pitch = 0\.25: must lie in \(0, 0\.1989\)"),
+    ("rear_bore_radius", 0.05, r"link\.geometry\.rear_bore_radius"),
+    ("grouser_count", 0, r"link\.geometry\.grouser_count = 0"),
+    ("rail_center_z", 0.3, r"rail_center_z \+ rail_offset \+ rail_width/2"),
+    ("grouser_spacing", 0.2, r"grouser_spacing"),
+])
+def test_out_of_range_geometry_is_refused(field, value, match):
+    with pytest.raises(ParameterError, match=match):
+        with_changes(LinkGeometry(), **{field: value})
+
+
+def test_wrong_type_is_refused(tmp_path):
+    f = tmp_path / "p.toml"
+    f.write_text(default_config_path().read_text().replace("grouser_count = 3",
+                                                           "grouser_count = 3.5"))
+    with pytest.raises(ParameterError, match=r"link\.geometry\.grouser_count = 3\.5"):
+        load_params(f)
+
+
+def test_negative_mass_and_bad_material(tmp_path):
+    text = default_config_path().read_text()
+    for old, new, match in [("mass = 18.7", "mass = -1.0", r"link\.mass"),
+                            ("poisson_ratio = 0.3", "poisson_ratio = 0.5",
+                             r"link\.material\.poisson_ratio = 0\.5: must lie in \[0, 0\.5\)")]:
+        f = tmp_path / "p.toml"
+        f.write_text(text.replace(old, new))
+        with pytest.raises(ParameterError, match=match):
+            load_params(f)
+
+
+def test_missing_file_and_bad_toml(tmp_path):
+    with pytest.raises(ParameterError, match="no such file"):
+        load_params(tmp_path / "none.toml")
+    f = tmp_path / "bad.toml"
+    f.write_text("[link\n")
+    with pytest.raises(ParameterError, match="not valid TOML"):
+        load_params(f)
+
+
+def test_unknown_mesh_name():
+    with pytest.raises(ParameterError, match=r"mesh = 'medium': must be one of coarse, paper"):
+        load_params().link.mesh.get("medium")
+
+
+def test_parameters_are_frozen():
+    g = LinkGeometry()
+    with pytest.raises(AttributeError):
+        g.pitch = 0.2  # type: ignore[misc]

@@ -1,0 +1,87 @@
+"""The ``trackchain`` command line (INTERFACE.md).
+
+Exit status: 0 success, 2 bad input (the message names the parameter and what is allowed),
+1 failed computation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+import numpy as np
+
+from trackchain.params import MESH_NAMES, ParameterError, load_params
+
+
+def _add_modes(sub) -> None:
+    p = sub.add_parser("modes", help="free-free modes of the finite element track link",
+                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--config", default=None,
+                   help="parameter file (TOML); default: the packaged paper vehicle")
+    p.add_argument("--mesh", default="paper", help=f"mesh resolution: {'|'.join(MESH_NAMES)}")
+    p.add_argument("--n", type=int, default=10, help="number of elastic modes (1-100)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--vtu", default=None, metavar="PATH",
+                   help="write mesh, node sets and mode shapes as VTU for ParaView")
+    p.set_defaults(func=cmd_modes)
+
+
+def cmd_modes(args: argparse.Namespace) -> int:
+    """``trackchain modes``: the link's modal analysis (paper Table I beside ours)."""
+    from trackchain.fe_link.link import analyse_link
+
+    params = load_params(args.config)
+    params.link.mesh.get(args.mesh)  # refuse an unknown mesh name before any work
+    result = analyse_link(params.link, args.mesh, args.n)
+    summary = result.summary()
+    if args.vtu:
+        from trackchain.io.vtu import write_mesh_vtu
+
+        write_mesh_vtu(args.vtu, result.fe.mesh, result.modes.shapes,
+                       result.modes.frequencies_hz)
+        summary["vtu"] = str(args.vtu)
+    if args.json:
+        print(json.dumps(summary, indent=2, default=lambda o: np.asarray(o).tolist()))
+    else:
+        print(format_modes_table(summary))
+    return 0
+
+
+def format_modes_table(s: dict) -> str:
+    """A plain-text table of our frequencies beside the paper's Table I."""
+    lines = [f"mesh {s['mesh']}: {s['n_elements']} hex8 elements, {s['n_nodes']} nodes, "
+             f"mass {s['mass_kg']:.3f} kg, density {s['density_kg_m3']:.0f} kg/m3",
+             f"{'mode':>4} {'kind':>10} {'consistent':>11} {'Table I':>9} {'diff':>7} "
+             f"{'lumped':>9} {'Table I':>9}"]
+    ref_c, ref_l = s["table1_consistent_hz"], s["table1_lumped_hz"]
+    for k, (fc, fl, kind) in enumerate(zip(s["consistent_hz"], s["lumped_hz"], s["kinds"])):
+        rc = ref_c[k] if k < len(ref_c) else float("nan")
+        rl = ref_l[k] if k < len(ref_l) else float("nan")
+        lines.append(f"{k + 1:>4} {kind:>10} {fc:>11.1f} {rc:>9.1f} {100 * (fc / rc - 1):>6.1f}% "
+                     f"{fl:>9.1f} {rl:>9.1f}")
+    return "\n".join(lines)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="trackchain", description="Vibration and dynamic stress of track chains.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    _add_modes(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except ParameterError as exc:
+        print(f"trackchain {args.command}: bad input: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,56 @@
+"""Stress modes and stress measures. Voigt order [xx, yy, zz, xy, yz, zx] (Pa)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from trackchain.fe_link import hex8
+from trackchain.fe_link.assembly import element_dofs
+
+
+def element_stresses(nodes: np.ndarray, hexes: np.ndarray, D: np.ndarray,
+                     u: np.ndarray) -> np.ndarray:
+    """Stresses at the element centres (ne, 6), Pa, for displacement fields u (3n,) or (3n, k).
+
+    For u of shape (3n, k) the result is (k, ne, 6).
+    """
+    B0 = hex8.centroid_B(nodes[hexes])  # (ne, 6, 24)
+    dofs = element_dofs(hexes)
+    if u.ndim == 1:
+        return np.einsum("ij,ejk,ek->ei", D, B0, u[dofs])
+    return np.einsum("ij,ejk,ekm->mei", D, B0, u[dofs])
+
+
+def stress_modes(nodes: np.ndarray, hexes: np.ndarray, D: np.ndarray,
+                 shapes: np.ndarray) -> np.ndarray:
+    """sigma_k = D B phi_k of every element per unit modal coordinate (Section 10):
+    (n_modes, ne, 6), Pa."""
+    return element_stresses(nodes, hexes, D, shapes)
+
+
+def _tensor(s: np.ndarray) -> np.ndarray:
+    """Voigt (..., 6) -> symmetric tensor (..., 3, 3)."""
+    T = np.empty(s.shape[:-1] + (3, 3))
+    T[..., 0, 0], T[..., 1, 1], T[..., 2, 2] = s[..., 0], s[..., 1], s[..., 2]
+    T[..., 0, 1] = T[..., 1, 0] = s[..., 3]
+    T[..., 1, 2] = T[..., 2, 1] = s[..., 4]
+    T[..., 0, 2] = T[..., 2, 0] = s[..., 5]
+    return T
+
+
+def von_mises(s: np.ndarray) -> np.ndarray:
+    """Von Mises stress (...,) of Voigt stresses (..., 6), Pa (MODEL.md section 10)."""
+    sx, sy, sz, txy, tyz, tzx = np.moveaxis(s, -1, 0)
+    return np.sqrt(0.5 * ((sx - sy) ** 2 + (sy - sz) ** 2 + (sz - sx) ** 2)
+                   + 3.0 * (txy ** 2 + tyz ** 2 + tzx ** 2))
+
+
+def principal_stresses(s: np.ndarray) -> np.ndarray:
+    """Principal stresses (..., 3), Pa, sorted sigma1 >= sigma2 >= sigma3."""
+    return np.linalg.eigvalsh(_tensor(s))[..., ::-1]
+
+
+def max_shear(s: np.ndarray) -> np.ndarray:
+    """Maximum shear stress (sigma1 - sigma3) / 2 (...,), Pa."""
+    p = principal_stresses(s)
+    return 0.5 * (p[..., 0] - p[..., 2])

@@ -1,0 +1,1 @@
+"""File input and output (JSON, VTU); every writer is atomic."""

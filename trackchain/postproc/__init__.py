@@ -1,0 +1,1 @@
+"""Post-processing of saved runs (joint reactions, modal forces, stresses); free of Exudyn."""
