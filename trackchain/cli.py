@@ -65,11 +65,38 @@ def format_modes_table(s: dict) -> str:
     return "\n".join(lines)
 
 
+def _add_info(sub) -> None:
+    p = sub.add_parser("info", help="build the vehicle model and print its counts",
+                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--config", default=None,
+                   help="parameter file (TOML); default: the packaged paper vehicle")
+    p.add_argument("--links", default="rigid", help="link model: rigid (ffrf: not yet)")
+    p.add_argument("--json", action="store_true", help="print the counts as JSON")
+    p.set_defaults(func=cmd_info)
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    """``trackchain info``: counts read from the built Exudyn system."""
+    if args.links != "rigid":
+        raise ParameterError(f"links = {args.links!r}: must be 'rigid' (the FFRF link model "
+                             "is not implemented yet)")
+    from trackchain.model.assembly import build_vehicle, system_counts
+
+    params = load_params(args.config)
+    counts = system_counts(build_vehicle(params))
+    if args.json:
+        print(json.dumps(counts, indent=2))
+    else:
+        print("\n".join(f"{k:>28}: {v}" for k, v in counts.items()))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="trackchain", description="Vibration and dynamic stress of track chains.")
     sub = parser.add_subparsers(dest="command", required=True)
     _add_modes(sub)
+    _add_info(sub)
     return parser
 
 

@@ -191,12 +191,220 @@ class Link:
         _positive("link.mass", self.mass)
 
 
+# --------------------------------------------------------------------------------------------
+# Vehicle (MODEL.md sections 2-3)
+# --------------------------------------------------------------------------------------------
+def _check_positive_fields(obj: Any, prefix: str, skip: tuple[str, ...] = ()) -> None:
+    for f in dataclasses.fields(obj):
+        if f.name not in skip and f.type in ("float", float):
+            _positive(f"{prefix}.{f.name}", getattr(obj, f.name))
+
+
+@dataclass(frozen=True)
+class Chassis:
+    """Rigid chassis: mass kg, centroidal inertia kg m^2 about X (roll), Y (yaw), Z (pitch)."""
+
+    mass: float = 9000.0
+    inertia_roll: float = 5400.0
+    inertia_yaw: float = 13500.0
+    inertia_pitch: float = 10300.0
+    height_above_sprocket: float = 0.35  # m, chassis centre of mass above the sprocket axis
+
+    def __post_init__(self) -> None:
+        _check_positive_fields(self, "chassis")
+
+
+@dataclass(frozen=True)
+class Track:
+    """The two chains: links per chain, gauge (m, between chain centre planes), phase."""
+
+    links_per_chain: int = 42
+    gauge: float = 2.0
+    reference_link: int = 50
+    reference_sprocket_time: float = 1.2  # s, when the reference link meets the sprocket
+
+    def __post_init__(self) -> None:
+        _require(isinstance(self.links_per_chain, int) and 6 <= self.links_per_chain <= 400,
+                 f"track.links_per_chain = {self.links_per_chain!r}: must be an integer in "
+                 "[6, 400]")
+        _positive("track.gauge", self.gauge)
+        first, last = 23, 22 + self.links_per_chain
+        _require(isinstance(self.reference_link, int) and first <= self.reference_link <= last,
+                 f"track.reference_link = {self.reference_link!r}: must be a right-chain link "
+                 f"number in [{first}, {last}]")
+        _in_range("track.reference_sprocket_time", self.reference_sprocket_time, 0.0, 1e3)
+
+
+@dataclass(frozen=True)
+class Sprocket:
+    """Rear drive sprocket. Pin pitch radius R = pitch / (2 sin(2 pi / teeth)) (hunting tooth:
+    consecutive pins seat in every other tooth)."""
+
+    teeth: int = 21
+    mass: float = 120.0
+    width: float = 0.15
+    tooth_height: float = 0.045  # m, tooth tip above the pin pitch circle
+    flank_angle_deg: float = 20.0  # flank inclination from the radial direction
+    seat_clearance: float = 0.001  # m, seat radius minus bushing radius
+
+    def __post_init__(self) -> None:
+        _require(isinstance(self.teeth, int) and 3 <= self.teeth <= 99,
+                 f"sprocket.teeth = {self.teeth!r}: must be an integer in [3, 99]")
+        _check_positive_fields(self, "sprocket", skip=("seat_clearance",))
+        _in_range("sprocket.flank_angle_deg", self.flank_angle_deg, 0.0, 60.0)
+        _in_range("sprocket.seat_clearance", self.seat_clearance, 0.0, 0.01)
+
+    def pitch_radius(self, pitch: float) -> float:
+        """Pin pitch radius (m) for the link pitch (m), hunting-tooth engagement."""
+        return pitch / (2.0 * math.sin(2.0 * math.pi / self.teeth))
+
+
+@dataclass(frozen=True)
+class Rollers:
+    count: int = 7
+    radius: float = 0.10
+    mass: float = 25.0
+    width: float = 0.15
+
+    def __post_init__(self) -> None:
+        _require(isinstance(self.count, int) and 1 <= self.count <= 20,
+                 f"rollers.count = {self.count!r}: must be an integer in [1, 20]")
+        _check_positive_fields(self, "rollers")
+
+
+@dataclass(frozen=True)
+class Idler:
+    radius: float = 0.25
+    mass: float = 100.0
+    width: float = 0.15
+
+    def __post_init__(self) -> None:
+        _check_positive_fields(self, "idler")
+
+
+@dataclass(frozen=True)
+class Carrier:
+    radius: float = 0.08
+    mass: float = 15.0
+    width: float = 0.12
+
+    def __post_init__(self) -> None:
+        _check_positive_fields(self, "carrier")
+
+
+@dataclass(frozen=True)
+class PenaltyContact:
+    """Normal penalty contact F_n = max(0, K d + D d_dot) and Coulomb friction."""
+
+    stiffness: float
+    damping: float
+    friction: float
+
+    def __post_init__(self) -> None:
+        _positive("contact.*.stiffness", self.stiffness)
+        _in_range("contact.*.damping", self.damping, 0.0, 1e12)
+        _in_range("contact.*.friction", self.friction, 0.0, 2.0)
+
+
+@dataclass(frozen=True)
+class GroundContact:
+    stiffness: float = 1e7
+    damping: float = 5e3
+    friction_longitudinal: float = 0.1
+    friction_lateral: float = 0.01
+
+    def __post_init__(self) -> None:
+        _positive("contact.ground.stiffness", self.stiffness)
+        _in_range("contact.ground.damping", self.damping, 0.0, 1e12)
+        _in_range("contact.ground.friction_longitudinal", self.friction_longitudinal, 0.0, 2.0)
+        _in_range("contact.ground.friction_lateral", self.friction_lateral, 0.0, 2.0)
+
+
+@dataclass(frozen=True)
+class SideStop:
+    clearance: float = 0.005
+    stiffness: float = 1e7
+    damping: float = 1e3
+
+    def __post_init__(self) -> None:
+        _in_range("contact.side_stop.clearance", self.clearance, 0.0, 0.1)
+        _positive("contact.side_stop.stiffness", self.stiffness)
+        _in_range("contact.side_stop.damping", self.damping, 0.0, 1e12)
+
+
+@dataclass(frozen=True)
+class Contact:
+    wheel: PenaltyContact = PenaltyContact(1e8, 1e4, 0.1)
+    ground: GroundContact = field(default_factory=GroundContact)
+    side_stop: SideStop = field(default_factory=SideStop)
+    friction_regularisation: float = 0.01  # m/s, Coulomb friction is linear below this slip
+
+    def __post_init__(self) -> None:
+        _positive("contact.friction_regularisation", self.friction_regularisation)
+
+
+@dataclass(frozen=True)
+class CutJoint:
+    """Compliant revolute force element closing each chain (paper: 1.3e8 N/m, 3.0e5 N s/m).
+
+    Modelled as two Cartesian spring-dampers, each carrying half the stiffness and damping, at
+    the two ends of the pin, ``pin_end_spacing`` apart along it: translation is held with
+    the paper's stiffness, the rotation about the pin is free and the tilt about the other two
+    axes is held with stiffness * spacing^2 / 4 * 2.
+    """
+
+    stiffness: float = 1.3e8
+    damping: float = 3.0e5
+    pin_end_spacing: float = 0.24  # m
+
+    def __post_init__(self) -> None:
+        _check_positive_fields(self, "cut_joint")
+
+
+@dataclass(frozen=True)
+class Drive:
+    """Sprocket speed relative to the chassis, rad/s, reached by a smooth ramp (0: a step)."""
+
+    speed: float = 10.0
+    ramp_time: float = 0.1
+
+    def __post_init__(self) -> None:
+        _in_range("drive.speed", self.speed, -100.0, 100.0)
+        _in_range("drive.ramp_time", self.ramp_time, 0.0, 100.0)
+
+
+@dataclass(frozen=True)
+class Simulation:
+    t_end: float = 3.0
+    dt: float = 2e-4
+    output_dt: float = 1e-3
+    spectral_radius: float = 0.8
+    settle_time: float = 0.0  # s, drive held at zero before the ramp (static settling)
+
+    def __post_init__(self) -> None:
+        _in_range("simulation.t_end", self.t_end, 0.0, 1e4, open_lo=True)
+        _in_range("simulation.dt", self.dt, 1e-6, 1e-2)
+        _in_range("simulation.output_dt", self.output_dt, self.dt, max(self.t_end, self.dt))
+        _in_range("simulation.spectral_radius", self.spectral_radius, 0.0, 1.0)
+        _in_range("simulation.settle_time", self.settle_time, 0.0, 1e3)
+
+
 @dataclass(frozen=True)
 class Params:
     """The whole parameter set (one TOML file)."""
 
     name: str = "unnamed"
     link: Link = field(default_factory=Link)
+    chassis: Chassis = field(default_factory=Chassis)
+    track: Track = field(default_factory=Track)
+    sprocket: Sprocket = field(default_factory=Sprocket)
+    idler: Idler = field(default_factory=Idler)
+    rollers: Rollers = field(default_factory=Rollers)
+    carrier: Carrier = field(default_factory=Carrier)
+    contact: Contact = field(default_factory=Contact)
+    cut_joint: CutJoint = field(default_factory=CutJoint)
+    drive: Drive = field(default_factory=Drive)
+    simulation: Simulation = field(default_factory=Simulation)
 
 
 # --------------------------------------------------------------------------------------------

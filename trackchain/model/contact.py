@@ -1,0 +1,235 @@
+"""All contact forces of the vehicle at once, vectorised over links and wheels (pure numpy).
+
+Kinds (index into ``KINDS``): sprocket (bushing on the three tooth surfaces), rollers (lower
+rollers on the rails, surface and edge), carrier, idler (rails), ground (nine grouser points,
+Coulomb friction 0.1 / 0.01 in the link frame), side_stop (flanges of every wheel on the
+link's lateral position). For each kind the force on every link and its point of application
+are returned, and the resultant forces and torques on links and wheels.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from trackchain.fe_link.link import MassProperties
+from trackchain.fe_link.mesh import ground_point_targets
+from trackchain.model import contact_laws as law
+from trackchain.model.layout import Layout
+from trackchain.params import Params
+
+KINDS = ("sprocket", "rollers", "carrier", "idler", "ground", "side_stop")
+
+
+@dataclass(frozen=True)
+class BodyStates:
+    """Rigid-body states: centre of mass R (n, 3) m, rotation A (n, 3, 3) body->global,
+    velocity v (n, 3) m/s, angular velocity w (n, 3) rad/s (global components)."""
+
+    R: np.ndarray
+    A: np.ndarray
+    v: np.ndarray
+    w: np.ndarray
+
+
+@dataclass(frozen=True)
+class ContactForces:
+    """per_kind (6, n_links, 3) N global force of each kind on each link; points
+    (6, n_links, 3) m its (force-weighted) point of application; link_force/link_torque
+    (n_links, 3) resultant at each link's centre of mass; wheel_force/wheel_torque
+    (n_wheels, 3) on the wheels (about their centres)."""
+
+    per_kind: np.ndarray
+    points: np.ndarray
+    link_force: np.ndarray
+    link_torque: np.ndarray
+    wheel_force: np.ndarray
+    wheel_torque: np.ndarray
+
+
+class ContactModel:
+    """Contact of two chains of n links with their wheels.
+
+    Links are ordered right chain then left chain (2n); wheels per side in the order sprocket,
+    idler, rollers (rear to front), carrier (10 per side, 20 in all: paper bodies 3-22).
+    """
+
+    def __init__(self, params: Params, link_props: MassProperties, layout: Layout) -> None:
+        g = params.link.geometry
+        self.p = params
+        self.n = params.track.links_per_chain
+        self.com = link_props.center_of_mass
+        self.ground_pts = ground_point_targets(g) - self.com  # (9, 3) body frame
+        self.rail_z = np.array([-g.rail_center_z, g.rail_center_z])
+        self.rail_half = g.pitch / 2 + g.boss_half_size
+        self.rail_top = g.rail_top
+        self.bushing = g.bushing_radius
+        self.pin_rear = np.array([-g.pitch / 2, 0.0, 0.0])
+        nr = params.rollers.count
+        self.n_side = 3 + nr
+        radii = [0.0, params.idler.radius] + [params.rollers.radius] * nr + [
+            params.carrier.radius]
+        self.wheel_radius = np.array(radii * 2)
+        kind = [0, 3] + [1] * nr + [2]
+        self.wheel_kind = np.array(kind * 2)
+        self.R_sprocket = params.sprocket.pitch_radius(g.pitch)
+        # tooth phase: a gap sits on a pin of the initial sprocket wrap
+        rel = layout.pins - layout.sprocket
+        on = np.abs(np.hypot(rel[:, 0], rel[:, 1]) - self.R_sprocket) < 1e-6
+        k = int(np.nonzero(on)[0][0]) if on.any() else 0
+        self.tooth_phase = float(np.arctan2(rel[k, 1], rel[k, 0]))
+        self.sprocket_half_width = params.sprocket.width / 2 + g.rail_center_z
+
+    # ------------------------------------------------------------------------------------
+    def evaluate(self, links: BodyStates, wheels: BodyStates) -> ContactForces:
+        """Contact forces for link states (2n: right chain, left chain) and wheel states (20),
+        all global. Both sides are evaluated together (arrays (2, n, ...))."""
+        n = self.n
+        L = BodyStates(*(a.reshape((2, n) + a.shape[1:]) for a in (links.R, links.A, links.v,
+                                                                      links.w)))
+        ns = self.n_side
+        W = BodyStates(*(a.reshape((2, ns) + a.shape[1:]) for a in (wheels.R, wheels.A,
+                                                                       wheels.v, wheels.w)))
+        per_kind = np.zeros((len(KINDS), 2, n, 3))
+        moment = np.zeros((len(KINDS), 2, n, 3))
+        wf = np.zeros((2, ns, 3))
+        wt = np.zeros((2, ns, 3))
+        self._ground(L, per_kind, moment)
+        self._rails(L, W, per_kind, moment, wf, wt)
+        self._sprocket(L, W, per_kind, moment, wf, wt)
+        per_kind = per_kind.reshape(len(KINDS), 2 * n, 3)
+        moment = moment.reshape(len(KINDS), 2 * n, 3)
+        # application points: r x F = M with r perpendicular to F (least norm), per kind
+        f2 = np.sum(per_kind**2, -1, keepdims=True)
+        arm = _cross(per_kind, moment) / np.maximum(f2, 1e-30)
+        points = np.where(f2 > 0, links.R[None] + arm, np.nan)
+        return ContactForces(per_kind, points, per_kind.sum(0), moment.sum(0),
+                             wf.reshape(-1, 3), wt.reshape(-1, 3))
+
+    # ------------------------------------------------------------------------------------
+    def _ground(self, L: BodyStates, per_kind, moment) -> None:
+        c = self.p.contact
+        r = L.A @ self.ground_pts.T  # (2, n, 3, 9) arms from CoM
+        r = np.swapaxes(r, -1, -2)  # (2, n, 9, 3)
+        x = L.R[:, :, None] + r
+        v = L.v[:, :, None] + _cross(L.w[:, :, None], r)
+        delta, ddot = -x[..., 1], -v[..., 1]
+        fn = law.kelvin_voigt(delta, ddot, c.ground.stiffness, c.ground.damping)
+        ex = _flat_unit(L.A[..., 0])[:, :, None]
+        ez = _flat_unit(L.A[..., 2])[:, :, None]
+        slip = np.stack([np.sum(v * ex, -1), np.sum(v * ez, -1)], -1)
+        ft = law.coulomb(slip, fn, np.array([c.ground.friction_longitudinal,
+                                              c.ground.friction_lateral]),
+                         c.friction_regularisation)
+        f = ft[..., :1] * ex + ft[..., 1:] * ez
+        f[..., 1] += fn
+        k = KINDS.index("ground")
+        per_kind[k] = f.sum(2)
+        moment[k] = _cross(r, f).sum(2)
+
+    def _rails(self, L: BodyStates, W: BodyStates, per_kind, moment, wf, wt) -> None:
+        c = self.p.contact
+        wi = np.arange(1, self.n_side)  # idler, rollers, carrier on each side
+        WR, WA, Wv, Ww = W.R[:, wi], W.A[:, wi], W.v[:, wi], W.w[:, wi]
+        radius = self.wheel_radius[wi][None, None]
+        At = np.swapaxes(L.A, -1, -2)  # (2, n, 3, 3) global->link
+        d = WR[:, None] - L.R[:, :, None]  # (2, n, w, 3)
+        cl = np.einsum("slij,slwj->slwi", At, d) + self.com
+        ax = np.einsum("slij,swj->slwi", At, WA[..., 2])
+        f_tot = np.zeros(cl.shape)
+        for zr in self.rail_z:
+            t = (zr - cl[..., 2]) / ax[..., 2]
+            cj = cl + t[..., None] * ax
+            delta, nrm, q = law.circle_on_segment(cj[..., :2], radius, self.rail_half,
+                                                  self.rail_top)
+            if not np.any(delta > 0):
+                continue
+            q3 = np.concatenate([q, np.full(q.shape[:-1] + (1,), zr)], -1) - self.com
+            r_l = np.einsum("slij,slwj->slwi", L.A, q3)  # CoM -> point, global
+            r_w = L.R[:, :, None] + r_l - WR[:, None]
+            v_rel = (L.v[:, :, None] + _cross(L.w[:, :, None], r_l)) - (
+                Wv[:, None] + _cross(Ww[:, None], r_w))
+            n_g = np.einsum("slij,slwj->slwi", L.A[..., :2], nrm)  # rail -> wheel, global
+            ddot = np.sum(v_rel * n_g, -1)
+            fn = law.kelvin_voigt(delta, ddot, c.wheel.stiffness, c.wheel.damping)
+            vt = v_rel - ddot[..., None] * n_g
+            ft = law.coulomb(vt, fn, c.wheel.friction, c.friction_regularisation)
+            f = -fn[..., None] * n_g + ft  # on the link
+            self._accumulate(per_kind, moment, wf, wt, wi, f, r_l, r_w)
+            f_tot += f
+        near = np.abs(cl[..., 0]) < self.rail_half + 0.5 * radius
+        near &= np.abs(cl[..., 1] - self.rail_top - radius) < 0.02
+        self._side_stop(L, W, wi, cl, near, per_kind, moment, wf, wt)
+
+    def _sprocket(self, L: BodyStates, W: BodyStates, per_kind, moment, wf, wt) -> None:
+        c = self.p.contact
+        sp = self.p.sprocket
+        wi = np.array([0])
+        r_l = L.A @ (self.pin_rear - self.com)  # (2, n, 3) CoM -> bushing
+        P = L.R + r_l
+        As = W.A[:, 0]  # (2, 3, 3)
+        rel = P - W.R[:, :1]
+        u = rel @ As  # (2, n, 3) sprocket frame
+        delta, nrm = law.tooth_gap(u[..., :2], self.R_sprocket, sp.teeth, self.tooth_phase,
+                                   self.bushing, sp.seat_clearance,
+                                   np.radians(sp.flank_angle_deg), sp.tooth_height)
+        inside = np.abs(u[..., 2]) < self.sprocket_half_width
+        delta = np.where(inside[..., None], delta, -1.0)
+        if np.any(delta > 0):
+            n_g = np.einsum("sij,slkj->slki", As[..., :2], nrm)  # (2, n, 3, 3) on bushing
+            v_rel = (L.v + _cross(L.w, r_l)) - (W.v[:, :1] + _cross(W.w[:, :1], rel))
+            ddot = -np.einsum("sli,slki->slk", v_rel, n_g)
+            fn = law.kelvin_voigt(delta, ddot, c.wheel.stiffness, c.wheel.damping)
+            f = (fn[..., None] * n_g).sum(2)  # on the link
+            self._accumulate(per_kind, moment, wf, wt, wi, f[:, :, None], r_l[:, :, None],
+                             rel[:, :, None])
+        near = np.abs(np.hypot(u[..., 0], u[..., 1]) - self.R_sprocket) < 2 * self.bushing
+        cl = np.einsum("slji,slj->sli", L.A, W.R[:, :1] - L.R)[:, :, None] + self.com
+        self._side_stop(L, W, wi, cl, near[..., None], per_kind, moment, wf, wt)
+
+    def _side_stop(self, L, W, wi, cl, near, per_kind, moment, wf, wt) -> None:
+        """Lateral stop on the link's origin relative to the wheel, in the link frame."""
+        ss = self.p.contact.side_stop
+        pen = law.side_stop(-cl[..., 2], ss.clearance) * near  # link origin rel. to wheel
+        if not np.any(pen):
+            return
+        ez = L.A[..., 2][:, :, None]  # (2, n, 1, 3)
+        r_l = (L.A @ -self.com)[:, :, None]  # CoM -> link origin
+        r_w = L.R[:, :, None] + r_l - W.R[:, wi][:, None]
+        v_rel = (L.v[:, :, None] + _cross(L.w[:, :, None], r_l)) - (
+            W.v[:, wi][:, None] + _cross(W.w[:, wi][:, None], r_w))
+        zdot = np.sum(v_rel * ez, -1)
+        mag = ss.stiffness * pen + ss.damping * zdot * (pen != 0)
+        mag = np.where(pen * mag > 0, mag, 0.0)  # never pulling
+        f = -mag[..., None] * ez
+        k = KINDS.index("side_stop")
+        per_kind[k] += f.sum(2)
+        moment[k] += _cross(np.broadcast_to(r_l, f.shape), f).sum(2)
+        wf[:, wi] -= f.sum(1)
+        wt[:, wi] -= _cross(r_w, f).sum(1)
+
+    def _accumulate(self, per_kind, moment, wf, wt, wi, f, r_l, r_w) -> None:
+        """Add forces f (2, n, w, 3) on links (arms r_l) and their reactions on wheels (r_w)."""
+        kinds = self.wheel_kind[wi]
+        m = _cross(r_l, f)
+        for kk in np.unique(kinds):
+            sel = kinds == kk
+            k = (0, KINDS.index("rollers"), KINDS.index("carrier"), KINDS.index("idler"))[kk]
+            per_kind[k] += f[:, :, sel].sum(2)
+            moment[k] += m[:, :, sel].sum(2)
+        wf[:, wi] -= f.sum(1)
+        wt[:, wi] -= _cross(r_w, f).sum(1)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product over the last axis (3), broadcasting; faster than np.cross here."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], -1)
+
+
+def _flat_unit(e: np.ndarray) -> np.ndarray:
+    """Unit vectors (n, 3) of e projected on the ground plane (Y removed)."""
+    f = e * np.array([1.0, 0.0, 1.0])
+    return f / np.maximum(np.linalg.norm(f, axis=-1, keepdims=True), 1e-12)

@@ -1,0 +1,233 @@
+"""Time integration of the vehicle with lagged (predicted) contact forces, and its recording.
+
+The contact forces of all links and wheels are computed once per step, at the start of the
+step, by :class:`trackchain.model.contact.ContactModel` (numpy, all links at once) from the
+state predicted to the end of the step (x + h v): this cancels the first-order lag of an
+explicit force (MODEL.md, EXUDYN-NOTES: a lagged penalty force acts like a negative damping
+K h). Step halving (tests/model/test_simulate.py, scripts/bench.py) shows the convergence.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from trackchain.model.assembly import Vehicle, build_vehicle, link_numbers, wheel_numbers
+from trackchain.model.contact import BodyStates, ContactModel
+from trackchain.params import Params
+
+
+class SimulationError(RuntimeError):
+    """The integration failed (Newton did not converge, or the state is not finite)."""
+
+
+def rotation_from_ep(ep: np.ndarray) -> np.ndarray:
+    """Rotation matrices (n, 3, 3) body->global from Euler parameters (n, 4) (normalised)."""
+    e = ep / np.linalg.norm(ep, axis=1, keepdims=True)
+    e0, e1, e2, e3 = e.T
+    rows = [[e0**2 + e1**2 - e2**2 - e3**2, 2 * (e1 * e2 - e0 * e3), 2 * (e1 * e3 + e0 * e2)],
+            [2 * (e1 * e2 + e0 * e3), e0**2 - e1**2 + e2**2 - e3**2, 2 * (e2 * e3 - e0 * e1)],
+            [2 * (e1 * e3 - e0 * e2), 2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2]]
+    return np.stack([np.stack(r, -1) for r in rows], 1)
+
+
+def G_bar(ep: np.ndarray) -> np.ndarray:
+    """G-bar (n, 3, 4): body angular velocity = G-bar theta_dot (MODEL.md section 1)."""
+    e0, e1, e2, e3 = ep.T
+    return 2 * np.stack([np.stack([-e1, e0, e3, -e2], -1),
+                         np.stack([-e2, -e3, e0, e1], -1),
+                         np.stack([-e3, e2, -e1, e0], -1)], 1)
+
+
+@dataclass
+class Recorder:
+    """Output-step records (lists of arrays), turned into the results file."""
+
+    t: list = field(default_factory=list)
+    arrays: dict[str, list] = field(default_factory=dict)
+
+    def add(self, t: float, **data: np.ndarray) -> None:
+        self.t.append(t)
+        for k, v in data.items():
+            self.arrays.setdefault(k, []).append(np.asarray(v))
+
+    def stacked(self) -> dict[str, np.ndarray]:
+        out = {k: np.stack(v) for k, v in self.arrays.items()}
+        out["time"] = np.array(self.t)
+        return out
+
+
+@dataclass
+class RunResult:
+    vehicle: Vehicle
+    data: dict[str, np.ndarray]
+    completed: bool
+    message: str
+    wall_s: float
+    contact_s: float
+    steps: int
+
+
+class Runner:
+    """Holds the vehicle, the contact model and the index maps used every step."""
+
+    def __init__(self, params: Params, vehicle: Vehicle | None = None) -> None:
+        self.params = params
+        self.veh = vehicle or build_vehicle(params)
+        self.mbs = self.veh.mbs
+        self.contact = ContactModel(params, self.veh.link_props, self.veh.layout)
+        n = params.track.links_per_chain
+        self.link_ids = link_numbers("right", n) + link_numbers("left", n)
+        self.wheel_ids = [b for s in ("right", "left") for v in wheel_numbers(s).values()
+                          for b in v]
+        self.body_ids = self.veh.body_numbers()  # 2 ... 106
+        idx = np.array([self.mbs.GetNodeODE2Index(self.veh.nodes[b]) for b in self.body_ids])
+        self.coord = idx[:, None] + np.arange(7)
+        pos = {b: i for i, b in enumerate(self.body_ids)}
+        self.rows_links = np.array([pos[b] for b in self.link_ids])
+        self.rows_wheels = np.array([pos[b] for b in self.wheel_ids])
+        self.loads = [self.veh.link_loads[b] for b in self.link_ids] + [
+            self.veh.wheel_loads[b] for b in self.wheel_ids]
+        self.joint_ids = sorted(self.veh.wheel_joints) + sorted(self.veh.link_joints)
+        self.joint_objs = [self.veh.wheel_joints.get(j, self.veh.link_joints.get(j))
+                           for j in self.joint_ids]
+        self.contact_s = 0.0
+
+    def states(self, predict: float = 0.0) -> tuple[np.ndarray, ...]:
+        """Positions (nb, 3), Euler parameters (nb, 4), their rates, accelerations of every
+        moving body (order ``body_ids``); positions predicted ``predict`` s ahead."""
+        import exudyn as exu
+
+        sd = self.mbs.systemData
+        q = sd.GetODE2Coordinates(exu.ConfigurationType.Current) + sd.GetODE2Coordinates(
+            exu.ConfigurationType.Reference)
+        qt = sd.GetODE2Coordinates_t(exu.ConfigurationType.Current)
+        q, qt = q[self.coord], qt[self.coord]
+        if predict:
+            q = q + predict * qt
+        return q[:, :3], q[:, 3:], qt[:, :3], qt[:, 3:]
+
+    def body_states(self, predict: float = 0.0) -> BodyStates:
+        R, ep, v, ept = self.states(predict)
+        A = rotation_from_ep(ep)
+        w_body = np.einsum("nij,nj->ni", G_bar(ep / np.linalg.norm(ep, axis=1)[:, None]), ept)
+        w = np.einsum("nij,nj->ni", A, w_body)
+        return BodyStates(R, A, v, w)
+
+    def apply_contact(self, predict: float):
+        t0 = time.perf_counter()
+        s = self.body_states(predict)
+        sub = lambda rows: BodyStates(s.R[rows], s.A[rows], s.v[rows], s.w[rows])  # noqa: E731
+        cf = self.contact.evaluate(sub(self.rows_links), sub(self.rows_wheels))
+        forces = np.concatenate([cf.link_force, cf.wheel_force])
+        torques = np.concatenate([cf.link_torque, cf.wheel_torque])
+        for (fl, tl), f, m in zip(self.loads, forces.tolist(), torques.tolist()):
+            self.mbs.SetLoadParameter(fl, "loadVector", f)
+            self.mbs.SetLoadParameter(tl, "loadVector", m)
+        self.contact_s += time.perf_counter() - t0
+        return cf
+
+    def record(self, rec: Recorder, t: float, cf) -> None:
+        import exudyn as exu
+
+        sd = self.mbs.systemData
+        R, ep, v, ept = self.states()
+        qtt = sd.GetODE2Coordinates_tt(exu.ConfigurationType.Current)[self.coord]
+        epn = ep / np.linalg.norm(ep, axis=1)[:, None]
+        Gb = G_bar(epn)
+        A = rotation_from_ep(epn)
+        lam = sd.GetAECoordinates(exu.ConfigurationType.Current)
+        mult = np.array([lam[sd.GetObjectLTGAE(o)] for o in self.joint_objs])
+        fj = np.array([self.mbs.GetObjectOutput(o, exu.OutputVariableType.ForceLocal)
+                       for o in self.joint_objs])
+        mj = np.array([self.mbs.GetObjectOutput(o, exu.OutputVariableType.TorqueLocal)
+                       for o in self.joint_objs])
+        cut = np.array([[self.mbs.GetObjectOutput(o, exu.OutputVariableType.Force)
+                         for o in self.veh.cut_joints[s]] for s in ("right", "left")])
+        links = self.rows_links
+        per_link_frame = np.einsum("lji,klj->kli", A[links], cf.per_kind)
+        spr = [self.veh.nodes[wheel_numbers(s)["sprocket"][0]] for s in ("right", "left")]
+        angle = []
+        for nnum in spr:
+            rot = np.asarray(self.mbs.GetNodeOutput(nnum, exu.OutputVariableType.RotationMatrix))
+            angle.append(math.atan2(rot[3], rot[0]))
+        rec.add(t, position=R, euler_parameters=epn, velocity=v,
+                angular_velocity_body=np.einsum("nij,nj->ni", Gb, ept),
+                acceleration=qtt[:, :3],
+                angular_acceleration_body=np.einsum("nij,nj->ni", Gb, qtt[:, 3:]),
+                joint_multipliers=mult, joint_force_local=fj, joint_torque_local=mj,
+                cut_force=cut, contact_force_global=cf.per_kind,
+                contact_force_link=per_link_frame, contact_point_global=cf.points,
+                sprocket_angle=np.array(angle))
+
+
+def run(params: Params, t_end: float | None = None, dt: float | None = None,
+        progress: bool = True, runner: Runner | None = None) -> RunResult:
+    """Simulate ``params`` (default: its [simulation] t_end and dt) and record every output
+    step. Never raises for a failed integration: ``completed`` is False and ``message`` says
+    when and why; the data up to that time are returned."""
+    import exudyn as exu
+
+    sim = params.simulation
+    t_end = sim.t_end if t_end is None else t_end
+    h = sim.dt if dt is None else dt
+    r = runner or Runner(params)
+    mbs = r.mbs
+    steps = int(round(t_end / h))
+    out_every = max(1, int(round(sim.output_dt / h)))
+    rec = Recorder()
+    state = {"step": 0, "fail": ""}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=steps, unit="step", desc="simulate", mininterval=1.0)
+
+    def pre_step(mbs_, t):
+        k = state["step"]
+        R, ep, v, ept = r.states()
+        if not (np.all(np.isfinite(R)) and np.all(np.isfinite(v))):
+            state["fail"] = (f"state not finite at t = {t:.5f} s (step {k}); likely cause: "
+                             "contact penetration too deep for the step size (reduce dt)")
+            return False
+        cf = r.apply_contact(h)
+        if k % out_every == 0:
+            r.record(rec, t, cf)
+        state["step"] = k + 1
+        if bar is not None and k % 200 == 0:
+            bar.update(min(200, steps - bar.n))
+        return True
+
+    mbs.SetPreStepUserFunction(pre_step)
+    ss = exu.SimulationSettings()
+    ss.timeIntegration.numberOfSteps = steps
+    ss.timeIntegration.endTime = steps * h
+    ss.timeIntegration.generalizedAlpha.spectralRadius = sim.spectral_radius
+    ss.timeIntegration.newton.useModifiedNewton = True
+    ss.timeIntegration.adaptiveStep = False
+    ss.timeIntegration.verboseMode = 0
+    ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
+    ss.solution.file.write = False
+    ss.displayComputationTime = False
+    ss.displayStatistics = False
+    t0 = time.perf_counter()
+    ok, message = True, "completed"
+    try:
+        success = mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+        if state["fail"]:
+            ok, message = False, state["fail"]
+        elif success is False:
+            ok = False
+            message = (f"Newton iteration failed near t = {state['step'] * h:.5f} s; likely "
+                       "cause: a contact impact too stiff for the step (reduce dt)")
+    except Exception as exc:  # Exudyn raises on solver failure
+        ok = False
+        message = (f"solver stopped near t = {state['step'] * h:.5f} s: {exc}".strip())
+    wall = time.perf_counter() - t0
+    if bar is not None:
+        bar.close()
+    data = rec.stacked() if rec.t else {}
+    return RunResult(r.veh, data, ok, message, wall, r.contact_s, state["step"])
