@@ -2,6 +2,9 @@
 
 fe_link: per mesh resolution, the wall seconds of meshing, of assembling K and M, and of
 the free-free modal analysis for 20 elastic modes (consistent mass).
+vehicle: wall seconds per simulated second of the full vehicle, split into the solver and
+the contact evaluation, and a step-halving check of the lagged contact forces (the chassis
+acceleration and link 50's path at dt and dt/2).
 """
 
 from __future__ import annotations
@@ -49,22 +52,72 @@ def bench_fe_link(mesh_names: Sequence[str], n_modes: int, repeat: int = 1) -> d
     return out
 
 
+def bench_vehicle(t_end: float, halving_t_end: float) -> dict:
+    """Wall time of a vehicle run and the step-halving comparison."""
+    import numpy as np
+
+    from trackchain.model.simulate import Runner, run, summarise
+
+    params = load_params()
+    r = Runner(params)
+    res = run(params, t_end=t_end, progress=False, runner=r)
+    s = summarise(r, res)
+    sim_t = max(s["t_end"], 1e-9)
+    out = {"t_end_s": s["t_end"], "dt_s": params.simulation.dt, "steps": res.steps,
+           "completed": res.completed, "wall_s": round(res.wall_s, 2),
+           "contact_s": round(res.contact_s, 2),
+           "solver_s": round(res.wall_s - res.contact_s, 2),
+           "wall_s_per_simulated_s": round(res.wall_s / sim_t, 2),
+           "contact_share": round(res.contact_s / res.wall_s, 3),
+           "final_chassis_velocity_mps": s["final_chassis_velocity_mps"]}
+    halving = {}
+    for dt in (params.simulation.dt, params.simulation.dt / 2):
+        rr = Runner(params)
+        rh = run(params, t_end=halving_t_end, dt=dt, progress=False, runner=rr)
+        d = rh.data
+        ch, l50 = rr.body_ids.index(2), rr.body_ids.index(50)
+        t = d["time"]
+        sel = t > params.drive.ramp_time
+        halving[f"{dt:g}"] = {
+            "completed": rh.completed,
+            "chassis_acceleration_mps2": float(np.polyfit(t[sel], d["velocity"][sel, ch, 0],
+                                                          1)[0]),
+            "link50_position_m": d["position"][:, l50].tolist()[::100],
+        }
+    a, b = list(halving.values())
+    diff = np.abs(np.array(a["link50_position_m"]) - np.array(b["link50_position_m"])).max()
+    out["step_halving"] = {"t_end_s": halving_t_end, "runs": halving,
+                           "link50_max_difference_m": float(diff),
+                           "acceleration_difference_mps2": abs(
+                               a["chassis_acceleration_mps2"] - b["chassis_acceleration_mps2"])}
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    ap.add_argument("--meshes", nargs="+", default=list(MESH_NAMES), choices=MESH_NAMES)
+    ap.add_argument("--meshes", nargs="*", default=list(MESH_NAMES), choices=MESH_NAMES)
     ap.add_argument("--n", type=int, default=20, help="elastic modes to compute")
     ap.add_argument("--repeat", type=int, default=3, help="best of this many runs")
     ap.add_argument("--out", default="benchmarks/bench.json", help="JSON file (merged)")
+    ap.add_argument("--vehicle-t-end", type=float, default=0.0,
+                    help="simulated seconds of the vehicle benchmark (0: skip it)")
+    ap.add_argument("--halving-t-end", type=float, default=0.5,
+                    help="simulated seconds of the step-halving check")
     args = ap.parse_args(argv)
     path = Path(args.out)
     data = json.loads(path.read_text()) if path.is_file() else {}
     data["machine"] = {"python": platform.python_version(), "cpu_count": os.cpu_count(),
                        "platform": platform.platform(),
                        "date": time.strftime("%Y-%m-%d")}
-    data["fe_link"] = bench_fe_link(args.meshes, args.n, args.repeat)
+    if args.meshes:
+        data["fe_link"] = bench_fe_link(args.meshes, args.n, args.repeat)
+        print(json.dumps(data["fe_link"], indent=2))
+    if args.vehicle_t_end > 0:
+        data["vehicle"] = bench_vehicle(args.vehicle_t_end, args.halving_t_end)
+        print(json.dumps({k: v for k, v in data["vehicle"].items() if k != "step_halving"},
+                         indent=2))
     write_json(path, data)
-    print(json.dumps(data["fe_link"], indent=2))
     return 0
 
 

@@ -77,17 +77,68 @@ def _add_info(sub) -> None:
 
 def cmd_info(args: argparse.Namespace) -> int:
     """``trackchain info``: counts read from the built Exudyn system."""
-    if args.links != "rigid":
-        raise ParameterError(f"links = {args.links!r}: must be 'rigid' (the FFRF link model "
-                             "is not implemented yet)")
+    from trackchain.jobs import checked_params
     from trackchain.model.assembly import build_vehicle, system_counts
 
-    params = load_params(args.config)
+    params = checked_params(load_params(args.config), None, None, args.links)
     counts = system_counts(build_vehicle(params))
     if args.json:
         print(json.dumps(counts, indent=2))
     else:
         print("\n".join(f"{k:>28}: {v}" for k, v in counts.items()))
+    return 0
+
+
+def _add_simulate(sub) -> None:
+    p = sub.add_parser("simulate", help="run the vehicle (default: the paper's forward motion)",
+                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("--config", default=None,
+                   help="parameter file (TOML); default: the packaged paper vehicle")
+    p.add_argument("--links", default="rigid", help="link model: rigid (ffrf: not yet)")
+    p.add_argument("--t-end", type=float, default=None,
+                   help="simulated time, s (default: [simulation] t_end of the config, 3 s)")
+    p.add_argument("--dt", type=float, default=None,
+                   help="time step, s (default: [simulation] dt of the config)")
+    p.add_argument("--out", default=None, help="output directory "
+                   "(default: ./results/simulate-<timestamp>)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_simulate)
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    """``trackchain simulate``: results.h5 and summary.json; exit 1 if the run failed."""
+    from trackchain.jobs import checked_params, default_out, simulate_job
+
+    params = checked_params(load_params(args.config), args.t_end, args.dt, args.links)
+    out = args.out or default_out("simulate")
+    summary = simulate_job(params, out, progress=not args.no_progress)
+    print(json.dumps({k: summary[k] for k in ("completed", "message", "t_end", "wall_s",
+                                              "final_chassis_velocity_mps")}, indent=2))
+    if not summary["completed"]:
+        print(f"trackchain simulate: {summary['message']} (results up to then in {out})",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def _add_figures(sub) -> None:
+    p = sub.add_parser("figures", help="the paper's figures from the files in DIR",
+                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("dir", help="run directory holding results.h5")
+    p.add_argument("--link", type=int, default=50, help="link number (23-106)")
+    p.set_defaults(func=cmd_figures)
+
+
+def cmd_figures(args: argparse.Namespace) -> int:
+    from trackchain.jobs import figures_job
+
+    try:
+        paths = figures_job(args.dir, args.link)
+    except (FileNotFoundError, ValueError) as exc:
+        if isinstance(exc, ParameterError):
+            raise
+        raise ParameterError(str(exc)) from exc
+    print("\n".join(str(p) for p in paths))
     return 0
 
 
@@ -97,6 +148,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     _add_modes(sub)
     _add_info(sub)
+    _add_simulate(sub)
+    _add_figures(sub)
     return parser
 
 

@@ -222,6 +222,7 @@ class Track:
     gauge: float = 2.0
     reference_link: int = 50
     reference_sprocket_time: float = 1.2  # s, when the reference link meets the sprocket
+    sag: float = 0.02  # m, mid-span sag of the top run either side of the carrier roller
 
     def __post_init__(self) -> None:
         _require(isinstance(self.links_per_chain, int) and 6 <= self.links_per_chain <= 400,
@@ -233,6 +234,7 @@ class Track:
                  f"track.reference_link = {self.reference_link!r}: must be a right-chain link "
                  f"number in [{first}, {last}]")
         _in_range("track.reference_sprocket_time", self.reference_sprocket_time, 0.0, 1e3)
+        _in_range("track.sag", self.sag, 0.0, 0.2)
 
 
 @dataclass(frozen=True)
@@ -375,11 +377,11 @@ class Drive:
 
 @dataclass(frozen=True)
 class Simulation:
-    t_end: float = 3.0
-    dt: float = 2e-4
+    t_end: float = 3.5
+    dt: float = 2.5e-4
     output_dt: float = 1e-3
     spectral_radius: float = 0.8
-    settle_time: float = 0.0  # s, drive held at zero before the ramp (static settling)
+    settle_time: float = 0.1  # s, drive held at zero while the vehicle settles
 
     def __post_init__(self) -> None:
         _in_range("simulation.t_end", self.t_end, 0.0, 1e4, open_lo=True)

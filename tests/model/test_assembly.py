@@ -66,9 +66,11 @@ def test_link_mass_properties_come_from_fe_link(vehicle):
 
 
 def test_drive_ramp():
+    t0 = P.simulation.settle_time
     assert drive_speed(P, 0.0) == 0.0
-    assert drive_speed(P, P.drive.ramp_time / 2) == pytest.approx(-P.drive.speed / 2)
-    assert drive_speed(P, 1.0) == -P.drive.speed
+    assert drive_speed(P, t0) == 0.0
+    assert drive_speed(P, t0 + P.drive.ramp_time / 2) == pytest.approx(-P.drive.speed / 2)
+    assert drive_speed(P, t0 + 1.0) == -P.drive.speed
 
 
 def test_bad_input_refused_before_assembly(monkeypatch):

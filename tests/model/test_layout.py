@@ -25,17 +25,28 @@ def test_pitch_exact_and_chain_closed(layout):
 
 
 def test_pins_on_the_path(layout):
+    """Each pin is on the ground run, a wheel's pitch circle, or the sagging top run."""
     S, rs = layout.sprocket, P.sprocket.pitch_radius(P.link.geometry.pitch)
     I, ri = layout.idler, layout.path.r_idler
     h = layout.pin_height
+    top = layout.path.segments()[2][1]
+    a, b = top[0], top[-1]
+    t = (b - a) / np.linalg.norm(b - a)
+    inward = np.array([-t[1], t[0]])  # into the loop: below the top run
+    sag_of = lambda q: (q - a) @ inward  # noqa: E731  (distance below the chord a-b)
+    n_top = 0
     for q in layout.pins:
         on_ground = abs(q[1] - h) < 1e-12 and S[0] <= q[0] <= I[0]
         on_s = abs(np.hypot(*(q - S)) - rs) < 1e-9
         on_i = abs(np.hypot(*(q - I)) - ri) < 1e-9
-        x0, x1 = layout.path.segments()[2][1], layout.path.segments()[2][2]
-        t = (q - x1) @ (x0 - x1) / np.sum((x0 - x1) ** 2)
-        on_top = 0 <= t <= 1 and np.hypot(*(x1 + t * (x0 - x1) - q)) < 1e-9
+        u = (q - a) @ t / np.linalg.norm(b - a)
+        on_top = 0 < u < 1 and -1e-9 < sag_of(q) <= P.track.sag + 1e-9
+        n_top += on_top and not (on_s or on_i)
         assert on_ground or on_s or on_i or on_top, q
+    assert n_top >= 10
+    quarter = [q for q in layout.pins if q[1] > 0.3
+               and abs((q - a) @ t / np.linalg.norm(b - a) - 0.25) < 0.03]
+    assert quarter and sag_of(quarter[0]) == pytest.approx(P.track.sag, rel=0.05)
 
 
 def test_wheels_touch_the_rails(layout):
@@ -52,10 +63,11 @@ def test_wheels_touch_the_rails(layout):
 
 
 def test_reference_link_phase(layout):
-    """Link 50's rear pin starts R omega (t_meet - ramp/2) upstream of the sprocket."""
+    """Link 50's rear pin starts R omega (t_meet - settle - ramp/2) upstream of the sprocket."""
     k = P.track.reference_link - 23
     rs = P.sprocket.pitch_radius(P.link.geometry.pitch)
-    s_expected = rs * P.drive.speed * (P.track.reference_sprocket_time - P.drive.ramp_time / 2)
+    s_expected = rs * P.drive.speed * (P.track.reference_sprocket_time - P.drive.ramp_time / 2
+                                       - P.simulation.settle_time)
     path = layout.path
     ss = np.linspace(0, path.length, 200001)
     pts = np.array([path.point(s) for s in ss[::50]])

@@ -47,14 +47,29 @@ def test_joint_residual_along_the_run(short):
     assert worst < 1e-8
 
 
-def test_vehicle_weight_carried_by_the_ground(short):
-    """Averaged over the settling oscillation, the ground carries the whole weight."""
-    _, res = short
+def test_momentum_balance_with_the_ground(tmp_path):
+    """Reference: the ground and gravity are the only external forces, so over the run
+    sum_n F_ground(t_n) h - W t = P(t) - P(0) for the vehicle's linear momentum P (X and Y).
+    Generalized-alpha blends the loads of two successive steps into each velocity update, so
+    the discrete balance holds up to about one step's impulse, h max|F|, at the window ends."""
+    h = P.simulation.dt
+    params = with_changes(P, simulation__output_dt=h)
+    r = Runner(params)
+    res = run(params, t_end=0.03, progress=False, runner=r)
     d = res.data
-    fy = d["contact_force_global"][:, KINDS.index("ground"), :, 1].sum(1)
-    m = P.chassis.mass + 2 * (P.sprocket.mass + P.idler.mass + P.rollers.count *
-                              P.rollers.mass + P.carrier.mass) + 84 * P.link.mass
-    assert 0.5 * m * 9.81 < fy[len(fy) // 2:].mean() < 1.5 * m * 9.81
+    masses = np.array([r.veh.mbs.GetObjectParameter(r.veh.bodies[b], "physicsMass")
+                       for b in r.body_ids])
+    momentum = np.einsum("b,tbi->ti", masses, d["velocity"])
+    ground = d["contact_force_global"][:, KINDS.index("ground")].sum(1)  # (n, 3)
+    impulse = np.cumsum(ground, axis=0) * h
+    gravity = masses.sum() * 9.81 * h * np.arange(1, len(d["time"]) + 1)
+    lhs = impulse[:-1]
+    lhs[:, 1] -= gravity[:-1]
+    dP = momentum[1:] - momentum[0]
+    one_step = h * np.abs(ground[:, :2]).max()
+    assert np.abs(lhs[:, :2] - dP[:, :2]).max() < 1.5 * one_step
+    assert gravity[-2] > 40 * one_step  # the balance is not trivially small
+    assert np.abs(ground[:, 1]).max() > 0.3 * masses.sum() * 9.81  # the ground did carry it
 
 
 def test_divergence_stops_with_a_message_and_keeps_the_data():

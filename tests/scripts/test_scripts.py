@@ -41,3 +41,21 @@ def test_bench_writes_json(tmp_path, repeat):
     assert data["vehicle"] == {"kept": True}  # other sections are merged, not lost
     row = data["fe_link"]["coarse"]
     assert row["n_elements"] > 0 and row["mesh_s"] >= 0 and row["modes4_s"] > 0
+
+
+def test_forward_motion_small(tmp_path):
+    out = tmp_path / "fm"
+    assert load("forward_motion").main(["--t-end", "0.01", "--out", str(out),
+                                        "--no-progress"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["completed"] and summary["steps"] == 40
+    assert len(list((out / "figures").glob("fig*.png"))) == 8
+
+
+def test_bench_vehicle_small(tmp_path):
+    out = tmp_path / "bench.json"
+    assert load("bench").main(["--meshes", "--vehicle-t-end", "0.01", "--halving-t-end",
+                               "0.12", "--out", str(out)]) == 0
+    v = json.loads(out.read_text())["vehicle"]
+    assert v["completed"] and v["wall_s"] > 0 and 0 < v["contact_share"] < 1
+    assert len(v["step_halving"]["runs"]) == 2

@@ -84,6 +84,13 @@ def drive_speed(params: Params, t: float) -> float:
     return -d.speed * f
 
 
+def set_drive(veh: Vehicle, t: float) -> None:
+    """Prescribe the sprocket speed of time t (rad/s) on both drive constraints."""
+    w = drive_speed(veh.params, t)
+    for obj in veh.drives.values():
+        veh.mbs.SetObjectParameter(obj, "offset", w)
+
+
 def _disc_inertia(mass: float, radius: float, width: float) -> np.ndarray:
     """Solid disc with its axis along Z, kg m^2."""
     ia = 0.5 * mass * radius**2
@@ -190,11 +197,10 @@ def build_vehicle(params: Params, link_props: MassProperties | None = None) -> V
         mrel = mbs.AddMarker(ei.MarkerBodiesRelativeRotationCoordinate(
             bodyNumbers=[veh.bodies[2], veh.bodies[s]], nodeNumber=data, axis0=[0, 0, 1]))
 
-        def offset(mbs_, t, item, value, _p=params):
-            return drive_speed(_p, t)
-
+        # the offset (prescribed relative speed) is set every step by the runner
+        # (set_drive), so that no Python runs inside the Newton iterations
         veh.drives[side] = mbs.AddObject(ei.ObjectConnectorCoordinate(
-            markerNumbers=[mg, mrel], velocityLevel=True, offsetUserFunction_t=offset))
+            markerNumbers=[mg, mrel], velocityLevel=True, offset=drive_speed(params, 0.0)))
 
     # contact loads: one force and one torque (global) at each link's and wheel's centre
     for b in veh.body_numbers():

@@ -70,9 +70,11 @@ class ContactModel:
         self.n_side = 3 + nr
         radii = [0.0, params.idler.radius] + [params.rollers.radius] * nr + [
             params.carrier.radius]
-        self.wheel_radius = np.array(radii * 2)
-        kind = [0, 3] + [1] * nr + [2]
-        self.wheel_kind = np.array(kind * 2)
+        self.wheel_radius = np.array(radii)
+        kind = [0, 3] + [1] * nr + [2]  # 0 sprocket, 1 rollers, 2 carrier, 3 idler
+        self.wheel_kind = np.array(kind)
+        self.kind_index = np.array([KINDS.index(k) for k in ("sprocket", "rollers", "carrier",
+                                                             "idler")])
         self.R_sprocket = params.sprocket.pitch_radius(g.pitch)
         # tooth phase: a gap sits on a pin of the initial sprocket wrap
         rel = layout.pins - layout.sprocket
@@ -129,97 +131,108 @@ class ContactModel:
         moment[k] = _cross(r, f).sum(2)
 
     def _rails(self, L: BodyStates, W: BodyStates, per_kind, moment, wf, wt) -> None:
+        """Idler, rollers and carrier on both rails of every link, surface and edge contact.
+
+        Only the link-wheel pairs within reach are evaluated (gathered into flat arrays)."""
         c = self.p.contact
-        wi = np.arange(1, self.n_side)  # idler, rollers, carrier on each side
-        WR, WA, Wv, Ww = W.R[:, wi], W.A[:, wi], W.v[:, wi], W.w[:, wi]
-        radius = self.wheel_radius[wi][None, None]
-        At = np.swapaxes(L.A, -1, -2)  # (2, n, 3, 3) global->link
-        d = WR[:, None] - L.R[:, :, None]  # (2, n, w, 3)
-        cl = np.einsum("slij,slwj->slwi", At, d) + self.com
-        ax = np.einsum("slij,swj->slwi", At, WA[..., 2])
-        f_tot = np.zeros(cl.shape)
+        radius_w = self.wheel_radius[1:self.n_side]
+        d = W.R[:, None, 1:] - L.R[:, :, None]  # (2, n, w, 3)
+        cl = np.einsum("slji,slwj->slwi", L.A, d) + self.com  # wheel centre in link frame
+        reach = radius_w + 0.02
+        near = (np.abs(cl[..., 0]) < self.rail_half + reach) & (cl[..., 1] > self.rail_top) & (
+            cl[..., 1] < self.rail_top + reach)
+        if not near.any():
+            return
+        si, li, wi = np.nonzero(near)
+        wj = wi + 1  # wheel index within the side (0 is the sprocket)
+        A = L.A[si, li]
+        Rl, vl, wl = L.R[si, li], L.v[si, li], L.w[si, li]
+        Rw, vw, ww = W.R[si, wj], W.v[si, wj], W.w[si, wj]
+        clp = cl[si, li, wi]
+        ax = np.einsum("mji,mj->mi", A, W.A[si, wj][:, :, 2])  # wheel axis in link frame
+        radius = radius_w[wi]
+        kinds = self.wheel_kind[wj]
         for zr in self.rail_z:
-            t = (zr - cl[..., 2]) / ax[..., 2]
-            cj = cl + t[..., None] * ax
-            delta, nrm, q = law.circle_on_segment(cj[..., :2], radius, self.rail_half,
+            cj = clp + ((zr - clp[:, 2]) / ax[:, 2])[:, None] * ax
+            delta, nrm, q = law.circle_on_segment(cj[:, :2], radius, self.rail_half,
                                                   self.rail_top)
-            if not np.any(delta > 0):
+            hit = delta > 0
+            if not hit.any():
                 continue
-            q3 = np.concatenate([q, np.full(q.shape[:-1] + (1,), zr)], -1) - self.com
-            r_l = np.einsum("slij,slwj->slwi", L.A, q3)  # CoM -> point, global
-            r_w = L.R[:, :, None] + r_l - WR[:, None]
-            v_rel = (L.v[:, :, None] + _cross(L.w[:, :, None], r_l)) - (
-                Wv[:, None] + _cross(Ww[:, None], r_w))
-            n_g = np.einsum("slij,slwj->slwi", L.A[..., :2], nrm)  # rail -> wheel, global
+            q3 = np.concatenate([q, np.full((len(q), 1), zr)], -1) - self.com
+            r_l = np.einsum("mij,mj->mi", A, q3)  # CoM -> contact point, global
+            r_w = Rl + r_l - Rw
+            v_rel = (vl + _cross(wl, r_l)) - (vw + _cross(ww, r_w))
+            n_g = np.einsum("mij,mj->mi", A[:, :, :2], nrm)  # rail -> wheel, global
             ddot = np.sum(v_rel * n_g, -1)
             fn = law.kelvin_voigt(delta, ddot, c.wheel.stiffness, c.wheel.damping)
-            vt = v_rel - ddot[..., None] * n_g
+            vt = v_rel - ddot[:, None] * n_g
             ft = law.coulomb(vt, fn, c.wheel.friction, c.friction_regularisation)
-            f = -fn[..., None] * n_g + ft  # on the link
-            self._accumulate(per_kind, moment, wf, wt, wi, f, r_l, r_w)
-            f_tot += f
-        near = np.abs(cl[..., 0]) < self.rail_half + 0.5 * radius
-        near &= np.abs(cl[..., 1] - self.rail_top - radius) < 0.02
-        self._side_stop(L, W, wi, cl, near, per_kind, moment, wf, wt)
+            f = -fn[:, None] * n_g + ft  # on the link
+            self._accumulate(per_kind, moment, wf, wt, si, li, wj, kinds, f, r_l, r_w)
+        near_stop = np.abs(clp[:, 1] - self.rail_top - radius) < 0.02
+        self._side_stop(L, W, si, li, wj, clp, near_stop, per_kind, moment, wf, wt)
 
     def _sprocket(self, L: BodyStates, W: BodyStates, per_kind, moment, wf, wt) -> None:
+        """Bushing of every link in the tooth gaps of its side's sprocket."""
         c = self.p.contact
         sp = self.p.sprocket
-        wi = np.array([0])
         r_l = L.A @ (self.pin_rear - self.com)  # (2, n, 3) CoM -> bushing
-        P = L.R + r_l
-        As = W.A[:, 0]  # (2, 3, 3)
-        rel = P - W.R[:, :1]
-        u = rel @ As  # (2, n, 3) sprocket frame
-        delta, nrm = law.tooth_gap(u[..., :2], self.R_sprocket, sp.teeth, self.tooth_phase,
+        rel = L.R + r_l - W.R[:, :1]
+        u = np.einsum("sli,sij->slj", rel, W.A[:, 0])  # bushing centre, sprocket frame
+        rho = np.hypot(u[..., 0], u[..., 1])
+        near = (np.abs(rho - self.R_sprocket) < sp.tooth_height + self.bushing) & (
+            np.abs(u[..., 2]) < self.sprocket_half_width)
+        if not near.any():
+            return
+        si, li = np.nonzero(near)
+        wj = np.zeros_like(si)
+        delta, nrm = law.tooth_gap(u[si, li, :2], self.R_sprocket, sp.teeth, self.tooth_phase,
                                    self.bushing, sp.seat_clearance,
                                    np.radians(sp.flank_angle_deg), sp.tooth_height)
-        inside = np.abs(u[..., 2]) < self.sprocket_half_width
-        delta = np.where(inside[..., None], delta, -1.0)
-        if np.any(delta > 0):
-            n_g = np.einsum("sij,slkj->slki", As[..., :2], nrm)  # (2, n, 3, 3) on bushing
-            v_rel = (L.v + _cross(L.w, r_l)) - (W.v[:, :1] + _cross(W.w[:, :1], rel))
-            ddot = -np.einsum("sli,slki->slk", v_rel, n_g)
-            fn = law.kelvin_voigt(delta, ddot, c.wheel.stiffness, c.wheel.damping)
-            f = (fn[..., None] * n_g).sum(2)  # on the link
-            self._accumulate(per_kind, moment, wf, wt, wi, f[:, :, None], r_l[:, :, None],
-                             rel[:, :, None])
-        near = np.abs(np.hypot(u[..., 0], u[..., 1]) - self.R_sprocket) < 2 * self.bushing
-        cl = np.einsum("slji,slj->sli", L.A, W.R[:, :1] - L.R)[:, :, None] + self.com
-        self._side_stop(L, W, wi, cl, near[..., None], per_kind, moment, wf, wt)
+        As = W.A[si, 0]
+        n_g = np.einsum("mij,mkj->mki", As[:, :, :2], nrm)  # (m, 3, 3) on the bushing
+        rl, rw = r_l[si, li], rel[si, li]
+        v_rel = (L.v[si, li] + _cross(L.w[si, li], rl)) - (W.v[si, 0] + _cross(W.w[si, 0], rw))
+        ddot = -np.einsum("mi,mki->mk", v_rel, n_g)
+        fn = law.kelvin_voigt(delta, ddot, c.wheel.stiffness, c.wheel.damping)
+        f = (fn[..., None] * n_g).sum(1)  # on the link
+        self._accumulate(per_kind, moment, wf, wt, si, li, wj, self.wheel_kind[wj], f, rl, rw)
+        cl = np.einsum("mji,mj->mi", L.A[si, li], W.R[si, 0] - L.R[si, li]) + self.com
+        near_stop = np.abs(rho[si, li] - self.R_sprocket) < 2 * self.bushing
+        self._side_stop(L, W, si, li, wj, cl, near_stop, per_kind, moment, wf, wt)
 
-    def _side_stop(self, L, W, wi, cl, near, per_kind, moment, wf, wt) -> None:
-        """Lateral stop on the link's origin relative to the wheel, in the link frame."""
+    def _side_stop(self, L, W, si, li, wj, cl, near, per_kind, moment, wf, wt) -> None:
+        """Lateral stop on the link's origin relative to the wheel, in the link frame.
+
+        Pairs (si, li, wj) with the wheel centre cl (m, 3) in the link frame."""
         ss = self.p.contact.side_stop
-        pen = law.side_stop(-cl[..., 2], ss.clearance) * near  # link origin rel. to wheel
+        pen = law.side_stop(-cl[:, 2], ss.clearance) * near  # link origin rel. to wheel
         if not np.any(pen):
             return
-        ez = L.A[..., 2][:, :, None]  # (2, n, 1, 3)
-        r_l = (L.A @ -self.com)[:, :, None]  # CoM -> link origin
-        r_w = L.R[:, :, None] + r_l - W.R[:, wi][:, None]
-        v_rel = (L.v[:, :, None] + _cross(L.w[:, :, None], r_l)) - (
-            W.v[:, wi][:, None] + _cross(W.w[:, wi][:, None], r_w))
+        A = L.A[si, li]
+        ez = A[:, :, 2]
+        r_l = -A @ self.com  # CoM -> link origin
+        r_w = L.R[si, li] + r_l - W.R[si, wj]
+        v_rel = (L.v[si, li] + _cross(L.w[si, li], r_l)) - (W.v[si, wj] + _cross(W.w[si, wj],
+                                                                                 r_w))
         zdot = np.sum(v_rel * ez, -1)
         mag = ss.stiffness * pen + ss.damping * zdot * (pen != 0)
         mag = np.where(pen * mag > 0, mag, 0.0)  # never pulling
-        f = -mag[..., None] * ez
+        f = -mag[:, None] * ez
         k = KINDS.index("side_stop")
-        per_kind[k] += f.sum(2)
-        moment[k] += _cross(np.broadcast_to(r_l, f.shape), f).sum(2)
-        wf[:, wi] -= f.sum(1)
-        wt[:, wi] -= _cross(r_w, f).sum(1)
+        np.add.at(per_kind[k], (si, li), f)
+        np.add.at(moment[k], (si, li), _cross(r_l, f))
+        np.add.at(wf, (si, wj), -f)
+        np.add.at(wt, (si, wj), -_cross(r_w, f))
 
-    def _accumulate(self, per_kind, moment, wf, wt, wi, f, r_l, r_w) -> None:
-        """Add forces f (2, n, w, 3) on links (arms r_l) and their reactions on wheels (r_w)."""
-        kinds = self.wheel_kind[wi]
-        m = _cross(r_l, f)
-        for kk in np.unique(kinds):
-            sel = kinds == kk
-            k = (0, KINDS.index("rollers"), KINDS.index("carrier"), KINDS.index("idler"))[kk]
-            per_kind[k] += f[:, :, sel].sum(2)
-            moment[k] += m[:, :, sel].sum(2)
-        wf[:, wi] -= f.sum(1)
-        wt[:, wi] -= _cross(r_w, f).sum(1)
+    def _accumulate(self, per_kind, moment, wf, wt, si, li, wj, kinds, f, r_l, r_w) -> None:
+        """Add pair forces f (m, 3) on links (arms r_l) and their reactions on wheels (r_w)."""
+        k = self.kind_index[kinds]
+        np.add.at(per_kind, (k, si, li), f)
+        np.add.at(moment, (k, si, li), _cross(r_l, f))
+        np.add.at(wf, (si, wj), -f)
+        np.add.at(wt, (si, wj), -_cross(r_w, f))
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -17,6 +17,7 @@ apart along the path; the idler's longitudinal position is solved so that the ch
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -34,6 +35,7 @@ class Path:
     r_sprocket: float
     idler: np.ndarray  # (2,) centre
     r_idler: float
+    sag: float = 0.0  # m, mid-span sag of the two top-run spans either side of the carrier
 
     def _tangent_angle(self) -> float:
         """Angle (rad) of the outward normal of the upper common external tangent."""
@@ -43,22 +45,57 @@ class Path:
         # outward normal n with n.(c_i - c_s) = r_s - r_i  (external tangent)
         return base + math.acos((self.r_sprocket - self.r_idler) / L)
 
+    @functools.cached_property
+    def _segments(self) -> list[tuple]:
+        return self._build_segments()
+
+    @functools.cached_property
+    def _lengths(self) -> np.ndarray:
+        return self._build_lengths()
+
     def segments(self) -> list[tuple]:
+        """The path's pieces (cached), see ``_build_segments``."""
+        return self._segments
+
+    def lengths(self) -> np.ndarray:
+        """Length of each piece (m)."""
+        return self._lengths
+
+    def _build_segments(self) -> list[tuple]:
         """[('line', p0, p1) | ('arc', centre, radius, angle0, angle1)], counter-clockwise."""
         S, I, rs, ri = self.sprocket, self.idler, self.r_sprocket, self.r_idler
         phi = self._tangent_angle()
         n = np.array([math.cos(phi), math.sin(phi)])
         bottom = -math.pi / 2
+        a, b = I + ri * n, S + rs * n
+        if self.sag == 0:
+            top = ("line", a, b)
+        else:
+            pts = self._sagging(a, b)
+            cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+            top = ("poly", pts, cum)
         return [("line", S + [0.0, -rs], I + [0.0, -ri]),
                 ("arc", I, ri, bottom, phi),
-                ("line", I + ri * n, S + rs * n),
+                top,
                 ("arc", S, rs, phi, bottom + 2 * math.pi)]
 
-    def lengths(self) -> np.ndarray:
+    def _sagging(self, a: np.ndarray, b: np.ndarray, n: int = 2001) -> np.ndarray:
+        """Top run from a to b as two parabolic spans of mid sag ``sag``, supported at the
+        midpoint (the carrier roller): points (n, 2)."""
+        u = np.linspace(0.0, 1.0, n)
+        t = (b - a) / np.hypot(*(b - a))
+        inward = np.array([-t[1], t[0]])  # left of the path: into the loop (downwards)
+        span = np.where(u < 0.5, 2 * u, 2 * u - 1)
+        offset = 4 * self.sag * span * (1 - span)
+        return a + u[:, None] * (b - a) + offset[:, None] * inward
+
+    def _build_lengths(self) -> np.ndarray:
         out = []
         for seg in self.segments():
             if seg[0] == "line":
                 out.append(np.hypot(*(seg[2] - seg[1])))
+            elif seg[0] == "poly":
+                out.append(seg[2][-1])
             else:
                 out.append(seg[2] * (seg[4] - seg[3]))
         return np.array(out)
@@ -74,6 +111,9 @@ class Path:
             if s <= L:
                 if seg[0] == "line":
                     return seg[1] + (seg[2] - seg[1]) * (s / L)
+                if seg[0] == "poly":
+                    pts, cum = seg[1], seg[2]
+                    return np.array([np.interp(s, cum, pts[:, 0]), np.interp(s, cum, pts[:, 1])])
                 a = seg[3] + s / seg[2]
                 return seg[1] + seg[2] * np.array([math.cos(a), math.sin(a)])
             s -= L
@@ -135,7 +175,7 @@ def build_layout(params: Params) -> Layout:
     S = np.array([0.0, h + rs])
 
     def make_path(d: float) -> Path:
-        return Path(S, rs, np.array([d, h + ri]), ri)
+        return Path(S, rs, np.array([d, h + ri]), ri, params.track.sag)
 
     # the idler may not overlap the sprocket and the rollers must fit between them
     rr = params.rollers
@@ -164,8 +204,9 @@ def build_layout(params: Params) -> Layout:
     x_r = np.linspace(0.0, d, rr.count + 2)[1:-1]
     rollers = np.stack([x_r, np.full_like(x_r, h + g.rail_top + rr.radius)], axis=1)
     top = path.segments()[2]
-    mid = 0.5 * (top[1] + top[2])
-    t = (top[2] - top[1]) / np.hypot(*(top[2] - top[1]))
+    a, b = (top[1], top[2]) if top[0] == "line" else (top[1][0], top[1][-1])
+    mid = 0.5 * (a + b)  # the carrier supports the top run at its middle
+    t = (b - a) / np.hypot(*(b - a))
     normal = np.array([-t[1], t[0]])  # left of the top run's direction: into the loop
     carrier = (mid + normal * (g.rail_top + params.carrier.radius))[None, :]
     chassis = np.array([0.5 * d, S[1] + params.chassis.height_above_sprocket])

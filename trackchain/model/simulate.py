@@ -10,12 +10,19 @@ K h). Step halving (tests/model/test_simulate.py, scripts/bench.py) shows the co
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from trackchain.model.assembly import Vehicle, build_vehicle, link_numbers, wheel_numbers
+from trackchain.model.assembly import (
+    Vehicle,
+    build_vehicle,
+    link_numbers,
+    set_drive,
+    wheel_numbers,
+)
 from trackchain.model.contact import BodyStates, ContactModel
 from trackchain.params import Params
 
@@ -193,6 +200,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
             state["fail"] = (f"state not finite at t = {t:.5f} s (step {k}); likely cause: "
                              "contact penetration too deep for the step size (reduce dt)")
             return False
+        set_drive(r.veh, t + h)  # the constraint holds at the end of the step
         cf = r.apply_contact(h)
         if k % out_every == 0:
             r.record(rec, t, cf)
@@ -211,8 +219,8 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
     ss.timeIntegration.verboseMode = 0
     ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     ss.solution.file.write = False
-    ss.displayComputationTime = False
-    ss.displayStatistics = False
+    ss.show.computationTime = False
+    ss.show.statistics = bool(os.environ.get("TRACKCHAIN_SOLVER_STATS"))
     t0 = time.perf_counter()
     ok, message = True, "completed"
     try:
@@ -225,9 +233,59 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
                        "cause: a contact impact too stiff for the step (reduce dt)")
     except Exception as exc:  # Exudyn raises on solver failure
         ok = False
-        message = (f"solver stopped near t = {state['step'] * h:.5f} s: {exc}".strip())
+        message = (f"solver stopped near t = {state['step'] * h:.5f} s ({exc}); likely cause: "
+                   "the step is too large for the contact stiffness (reduce dt)")
     wall = time.perf_counter() - t0
     if bar is not None:
         bar.close()
     data = rec.stacked() if rec.t else {}
     return RunResult(r.veh, data, ok, message, wall, r.contact_s, state["step"])
+
+
+def joint_residual(runner: Runner, data: dict[str, np.ndarray]) -> np.ndarray:
+    """Largest pin-position mismatch of the link joints at each output step (n_out,), m."""
+    p = runner.params.link.geometry.pitch
+    com = runner.veh.link_props.center_of_mass
+    rows = {b: i for i, b in enumerate(runner.body_ids)}
+    i = np.array([rows[k] for k in sorted(runner.veh.link_joints)])
+    j = i + 1
+    A = rotation_from_ep(data["euler_parameters"].reshape(-1, 4)).reshape(
+        data["euler_parameters"].shape[:2] + (3, 3))
+    R = data["position"]
+    front = R[:, i] + A[:, i] @ (np.array([p / 2, 0, 0]) - com)
+    rear = R[:, j] + A[:, j] @ (np.array([-p / 2, 0, 0]) - com)
+    return np.linalg.norm(front - rear, axis=-1).max(axis=1)
+
+
+def summarise(runner: Runner, res: RunResult) -> dict:
+    """summary.json of a run (INTERFACE.md), with the acceleration phase against mu g."""
+    d = res.data
+    p = runner.params
+    ch = runner.body_ids.index(2)
+    t = d.get("time", np.zeros(0))
+    vx = d["velocity"][:, ch, 0] if len(t) else np.zeros(0)
+    target = p.drive.speed * p.sprocket.pitch_radius(p.link.geometry.pitch)
+    reach = np.nonzero(vx >= 0.95 * target)[0]
+    t95 = float(t[reach[0]]) if len(reach) else None
+    t_start = p.simulation.settle_time
+    window = (t > t_start + p.drive.ramp_time) & (vx < 0.8 * target)
+    accel = float(np.polyfit(t[window], vx[window], 1)[0]) if window.sum() > 10 else None
+    mu_g = p.contact.ground.friction_longitudinal * 9.81
+    steps = res.steps
+    return {
+        "t_end": float(t[-1]) if len(t) else 0.0,
+        "steps": steps,
+        "dt": (float(t[-1]) / max(steps - 1, 1)) if len(t) else None,
+        "wall_s": res.wall_s,
+        "contact_s": res.contact_s,
+        "wall_s_per_simulated_s": res.wall_s / max(float(t[-1]) if len(t) else 1e-9, 1e-9),
+        "links": "rigid",
+        "completed": res.completed,
+        "message": res.message,
+        "steady_speed_mps": target,
+        "final_chassis_velocity_mps": float(vx[-1]) if len(vx) else None,
+        "time_to_95pct_s": t95,
+        "acceleration_phase_mps2": accel,
+        "slip_limit_mu_g_mps2": mu_g,
+        "max_constraint_residual": float(joint_residual(runner, d).max()) if len(t) else None,
+    }

@@ -1,0 +1,43 @@
+"""The paper's straight forward motion: simulate, then draw Fig. 6-10 and 15-17 for link 50.
+
+Same library calls as `trackchain simulate` followed by `trackchain figures`; the options
+mirror `trackchain simulate`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from trackchain.jobs import checked_params, default_out, figures_job, simulate_job
+from trackchain.params import ParameterError, load_params
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    ap.add_argument("--config", default=None, help="parameter file (default: paper vehicle)")
+    ap.add_argument("--links", default="rigid", help="link model: rigid")
+    ap.add_argument("--t-end", type=float, default=None, help="simulated time, s")
+    ap.add_argument("--dt", type=float, default=None, help="time step, s")
+    ap.add_argument("--out", default=None, help="output directory")
+    ap.add_argument("--link", type=int, default=50, help="link for the figures")
+    ap.add_argument("--no-progress", action="store_true")
+    args = ap.parse_args(argv)
+    try:
+        params = checked_params(load_params(args.config), args.t_end, args.dt, args.links)
+    except ParameterError as exc:
+        print(f"forward_motion: bad input: {exc}", file=sys.stderr)
+        return 2
+    out = args.out or default_out("forward_motion")
+    summary = simulate_job(params, out, progress=not args.no_progress)
+    paths = figures_job(out, args.link)
+    print(json.dumps(summary, indent=2))
+    print(f"written: {out}/results.h5, summary.json and {len(paths)} figures")
+    return 0 if summary["completed"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,72 @@
+"""The paper's forward motion, full length (slow): python -m pytest -m slow.
+
+References: the slip limit (tracks slipping on the ground accelerate the vehicle at mu g,
+mu = 0.1) and the steady speed omega R = 2.97 m/s (paper); the paper's account of link 50
+(ground run, sprocket near t = 1.2 s, top run, idler; largest force at the sprocket).
+"""
+
+import numpy as np
+import pytest
+
+from trackchain.model.contact import KINDS
+from trackchain.model.simulate import Runner, joint_residual, run, summarise
+from trackchain.params import load_params
+
+pytestmark = pytest.mark.slow
+P = load_params()
+
+
+@pytest.fixture(scope="module")
+def full():
+    r = Runner(P)
+    res = run(P, progress=False, runner=r)
+    return r, res, summarise(r, res)
+
+
+def test_completes_and_approaches_the_steady_speed(full):
+    _, res, s = full
+    assert res.completed, res.message
+    assert s["final_chassis_velocity_mps"] > 0.95 * s["steady_speed_mps"]
+    assert s["time_to_95pct_s"] is not None
+
+
+def test_acceleration_phase_is_slip_limited(full):
+    _, _, s = full
+    assert s["acceleration_phase_mps2"] == pytest.approx(s["slip_limit_mu_g_mps2"], rel=0.05)
+
+
+def test_joints_hold_along_the_run(full):
+    r, res, _ = full
+    assert joint_residual(r, res.data).max() < 1e-6
+
+
+def test_link_50_travels_the_loop(full):
+    r, res, _ = full
+    d = res.data
+    t = d["time"]
+    i50, ch = r.body_ids.index(50), r.body_ids.index(2)
+    y = d["position"][:, i50, 1]
+    x_rel = d["position"][:, i50, 0] - d["position"][:, ch, 0]
+    lay = r.veh.layout
+    on_ground = y < 0.06
+    on_top = y > 0.5
+    assert on_ground[(t > 0.5) & (t < 1.0)].all()  # ground run
+    assert on_top[(t > 1.7) & (t < 2.3)].all()  # top run
+    assert on_ground[t > 3.0].all()  # back on the ground after the idler
+    # it passes the sprocket (rear) and the idler (front)
+    assert x_rel.min() < lay.sprocket[0] - lay.chassis[0] + 0.05
+    assert x_rel.max() > lay.idler[0] - lay.chassis[0] - 0.05
+    # sprocket engagement near t = 1.2 s (paper)
+    k = KINDS.index("sprocket")
+    lk = r.link_ids.index(50)
+    fs = np.linalg.norm(d["contact_force_global"][:, k, lk], axis=-1)
+    assert 1.0 < t[np.argmax(fs > 0)] < 1.4
+
+
+def test_largest_contact_force_on_link_50_is_the_sprockets(full):
+    r, res, _ = full
+    d = res.data
+    lk = r.link_ids.index(50)
+    mags = np.linalg.norm(d["contact_force_global"][:, :, lk], axis=-1).max(axis=0)
+    wheel_kinds = [KINDS.index(k) for k in ("sprocket", "rollers", "carrier", "idler")]
+    assert np.argmax(mags[wheel_kinds]) == 0, dict(zip(KINDS, mags.round()))

@@ -1,0 +1,87 @@
+"""The results file of a vehicle run (HDF5), written atomically; layout in the README.
+
+Every dataset is indexed by output step first. Units SI; frames as named (``_global``:
+global frame; ``_link``: the link's own frame; ``_body``: the body's centroidal frame;
+``_local``: the joint's marker frame as Exudyn reports it).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from trackchain.io.files import atomic_path
+
+FORMAT = "trackchain-results"
+VERSION = 1
+
+LAYOUT = {  # dataset -> (record key, description)
+    "bodies/position": ("position", "centre of mass (n_out, 105, 3) m, global"),
+    "bodies/euler_parameters": ("euler_parameters", "(n_out, 105, 4), body -> global"),
+    "bodies/velocity": ("velocity", "(n_out, 105, 3) m/s, global"),
+    "bodies/angular_velocity_body": ("angular_velocity_body", "(n_out, 105, 3) rad/s, body"),
+    "bodies/acceleration": ("acceleration", "(n_out, 105, 3) m/s^2, global"),
+    "bodies/angular_acceleration_body": ("angular_acceleration_body",
+                                         "(n_out, 105, 3) rad/s^2, body"),
+    "joints/multipliers": ("joint_multipliers", "Exudyn's raw multipliers (n_out, 102, 5)"),
+    "joints/force_local": ("joint_force_local", "Exudyn ForceLocal (n_out, 102, 3) N"),
+    "joints/torque_local": ("joint_torque_local", "Exudyn TorqueLocal (n_out, 102, 3) N m"),
+    "cut/force": ("cut_force", "spring-damper forces (n_out, 2 sides, 2 pin ends, 3) N"),
+    "contact/force_global": ("contact_force_global", "(n_out, 6 kinds, 84 links, 3) N"),
+    "contact/force_link": ("contact_force_link", "(n_out, 6, 84, 3) N, link frame"),
+    "contact/point_global": ("contact_point_global", "(n_out, 6, 84, 3) m, NaN if none"),
+    "sprocket/angle": ("sprocket_angle", "(n_out, 2) rad about Z, right and left"),
+}
+
+
+def write_results(path: str | Path, data: dict[str, np.ndarray], *, params, body_numbers,
+                  joint_numbers, link_numbers, kinds, attrs: dict) -> Path:
+    """Write the records of a run to ``path`` (HDF5) atomically."""
+    path = Path(path)
+    import exudyn
+
+    import trackchain
+
+    with atomic_path(path) as tmp:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = FORMAT
+            f.attrs["version"] = VERSION
+            f.attrs["trackchain_version"] = trackchain.__version__
+            f.attrs["exudyn_version"] = exudyn.__version__
+            f.attrs["params_json"] = json.dumps(dataclasses.asdict(params))
+            for k, v in attrs.items():
+                f.attrs[k] = v
+            f["time"] = data.get("time", np.zeros(0))
+            f["bodies/number"] = np.asarray(body_numbers)
+            f["joints/number"] = np.asarray(joint_numbers)
+            f["contact/link_number"] = np.asarray(link_numbers)
+            f["contact/kinds"] = np.array(kinds, dtype="S")
+            for name, (key, desc) in LAYOUT.items():
+                if key in data:
+                    ds = f.create_dataset(name, data=data[key], compression="gzip",
+                                          compression_opts=1)
+                    ds.attrs["description"] = desc
+    return path
+
+
+def read_results(path: str | Path) -> dict:
+    """All datasets and attributes of a results file; refuses another format or version."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"results file {path} not found")
+    out: dict = {}
+    with h5py.File(path, "r") as f:
+        if f.attrs.get("format") != FORMAT or int(f.attrs.get("version", -1)) != VERSION:
+            raise ValueError(f"{path}: not a {FORMAT} file of version {VERSION}")
+        out["attrs"] = dict(f.attrs)
+
+        def visit(name, obj):
+            if isinstance(obj, h5py.Dataset):
+                out[name] = obj[()]
+
+        f.visititems(visit)
+    return out

@@ -1,0 +1,66 @@
+"""Whole jobs shared by the command line and the scripts: simulate to a directory, figures."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from trackchain.io.files import write_json
+from trackchain.params import ParameterError, Params, with_changes
+
+
+def default_out(command: str) -> Path:
+    """``./results/<command>-<timestamp>`` (INTERFACE.md)."""
+    return Path("results") / f"{command}-{time.strftime('%Y%m%d-%H%M%S')}"
+
+
+def checked_params(params: Params, t_end: float | None, dt: float | None,
+                   links: str = "rigid") -> Params:
+    """Apply command-line overrides, validated before anything is built."""
+    if links != "rigid":
+        raise ParameterError(f"links = {links!r}: must be 'rigid' (the FFRF link model is "
+                             "not implemented yet)")
+    changes = {}
+    if t_end is not None:
+        changes["simulation__t_end"] = t_end
+    if dt is not None:
+        changes["simulation__dt"] = dt
+    if changes:
+        sim = params.simulation
+        out_dt = max(sim.output_dt, dt or sim.dt)
+        changes["simulation__output_dt"] = min(out_dt, t_end or sim.t_end)
+        params = with_changes(params, **changes)
+    return params
+
+
+def simulate_job(params: Params, out_dir: str | Path, progress: bool = True) -> dict:
+    """Run the vehicle, write ``results.h5`` and ``summary.json`` (also after a failure)."""
+    from trackchain.io.results import write_results
+    from trackchain.model.contact import KINDS
+    from trackchain.model.layout import build_layout
+    from trackchain.model.simulate import Runner, run, summarise
+
+    build_layout(params)  # refuse a chain that cannot wrap before building anything
+    out = Path(out_dir)
+    runner = Runner(params)
+    res = run(params, progress=progress, runner=runner)
+    summary = summarise(runner, res)
+    write_results(out / "results.h5", res.data, params=params, body_numbers=runner.body_ids,
+                  joint_numbers=runner.joint_ids, link_numbers=runner.link_ids, kinds=KINDS,
+                  attrs={"completed": res.completed, "message": res.message, "links": "rigid",
+                         "link_center_of_mass_m": runner.veh.link_props.center_of_mass,
+                         "link_inertia_kgm2": runner.veh.link_props.inertia,
+                         "link_mass_kg": runner.veh.link_props.mass})
+    write_json(out / "summary.json", summary)
+    return summary
+
+
+def figures_job(run_dir: str | Path, link: int = 50) -> list[Path]:
+    """The paper's vehicle figures from ``run_dir/results.h5`` into ``run_dir/figures``."""
+    from trackchain.io.results import read_results
+    from trackchain.visuals.vehicle import vehicle_figures
+
+    run_dir = Path(run_dir)
+    if not (23 <= link <= 106):
+        raise ParameterError(f"link = {link}: must be a link number in [23, 106]")
+    return vehicle_figures(read_results(run_dir / "results.h5"), run_dir / "figures", link)
