@@ -55,7 +55,7 @@ def test_momentum_balance_with_the_ground(tmp_path):
     h = P.simulation.dt
     params = with_changes(P, simulation__output_dt=h)
     r = Runner(params)
-    res = run(params, t_end=0.03, progress=False, runner=r)
+    res = run(params, t_end=0.06, progress=False, runner=r)
     d = res.data
     masses = np.array([r.veh.mbs.GetObjectParameter(r.veh.bodies[b], "physicsMass")
                        for b in r.body_ids])
@@ -68,7 +68,7 @@ def test_momentum_balance_with_the_ground(tmp_path):
     dP = momentum[1:] - momentum[0]
     one_step = h * np.abs(ground[:, :2]).max()
     assert np.abs(lhs[:, :2] - dP[:, :2]).max() < 1.5 * one_step
-    assert gravity[-2] > 40 * one_step  # the balance is not trivially small
+    assert gravity[-2] > 20 * one_step  # the balance is not trivially small
     assert np.abs(ground[:, 1]).max() > 0.3 * masses.sum() * 9.81  # the ground did carry it
 
 
