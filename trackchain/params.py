@@ -245,8 +245,8 @@ class Sprocket:
     teeth: int = 21
     mass: float = 120.0
     width: float = 0.15
-    tooth_height: float = 0.045  # m, tooth tip above the pin pitch circle
-    flank_angle_deg: float = 20.0  # flank inclination from the radial direction
+    tooth_height: float = 0.030  # m, tooth tip above the pin pitch circle
+    flank_angle_deg: float = 25.0  # flank inclination from the radial direction
     seat_clearance: float = 0.001  # m, seat radius minus bushing radius
 
     def __post_init__(self) -> None:

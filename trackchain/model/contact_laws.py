@@ -81,7 +81,7 @@ def tooth_gap(u: np.ndarray, pitch_radius: float, teeth: int, phase: float, bush
     sa, ca = np.sin(flank_angle), np.cos(flank_angle)
     delta = np.full(u.shape[:-1] + (3,), -1.0)
     normal = np.zeros(u.shape[:-1] + (3, 2))
-    in_flank = []
+    beyond = []
     for k, s in ((1, 1.0), (2, -1.0)):
         # flank tangent to the seat circle, opening outwards at flank_angle from the radial
         # direction; n: unit normal into the gap, d: direction up the flank, (r, t) coords
@@ -89,10 +89,10 @@ def tooth_gap(u: np.ndarray, pitch_radius: float, teeth: int, phase: float, bush
         dr, dt = ca, s * sa
         along = (wr + seat_r * nr) * dr + (wt + seat_r * nt) * dt  # beyond the tangent point
         on = (along > 0) & (wr < tooth_height)
-        in_flank.append(on)
+        beyond.append(along > 0)
         delta[..., k] = np.where(on, -clearance - (nr * wr + nt * wt), -1.0)
         normal[..., k, :] = nr * er + nt * et
-    seat = ~(in_flank[0] | in_flank[1]) & (dist < seat_r + bushing)
+    seat = ~(beyond[0] | beyond[1]) & (dist < seat_r + bushing)  # between the tangent points
     delta[..., 0] = np.where(seat, dist - clearance, -1.0)
     normal[..., 0, :] = -w / np.maximum(dist, 1e-300)[..., None]
     return delta, normal

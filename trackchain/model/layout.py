@@ -208,11 +208,30 @@ def build_layout(params: Params) -> Layout:
     mid = 0.5 * (a + b)  # the carrier supports the top run at its middle
     t = (b - a) / np.hypot(*(b - a))
     normal = np.array([-t[1], t[0]])  # left of the top run's direction: into the loop
-    carrier = (mid + normal * (g.rail_top + params.carrier.radius))[None, :]
+    carrier = mid + normal * (g.rail_top + params.carrier.radius)
+    # the top run is a polygon of straight links: lower the carrier until it only touches
+    front = np.roll(pins, -1, axis=0)
+    for _ in range(3):
+        delta = _wheel_overlap(carrier, params.carrier.radius, pins, front, angle, g)
+        carrier = carrier + max(delta, 0.0) * normal  # normal points into the loop: down
+    carrier = carrier[None, :]
     chassis = np.array([0.5 * d, S[1] + params.chassis.height_above_sprocket])
     half = params.track.gauge / 2
     return Layout(h, S, path.idler, rollers, carrier, chassis, (-half, half), path, pins,
                   angle, gap)
+
+
+def _wheel_overlap(centre: np.ndarray, radius: float, rear: np.ndarray, front: np.ndarray,
+                   angle: np.ndarray, g) -> float:
+    """Largest overlap (m) of a wheel (side view) with the rail tops of the links."""
+    from trackchain.model.contact_laws import circle_on_segment
+
+    mid = 0.5 * (rear + front)
+    c, s_ = np.cos(angle), np.sin(angle)
+    d = centre - mid
+    local = np.stack([c * d[:, 0] + s_ * d[:, 1], -s_ * d[:, 0] + c * d[:, 1]], axis=1)
+    delta, _, _ = circle_on_segment(local, radius, g.pitch / 2 + g.boss_half_size, g.rail_top)
+    return float(delta.max())
 
 
 def _reference_arc_length(params: Params, rs: float) -> float:

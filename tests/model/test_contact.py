@@ -1,0 +1,95 @@
+"""The vectorised contact model on the built vehicle's states.
+
+References: the initial layout touches without overlap (zero force); Newton's third law
+(every wheel contact force on a link has its reaction on the wheel: forces and moments about
+the origin cancel); a known penetration gives K times it; side stops restore.
+"""
+
+import numpy as np
+import pytest
+
+from trackchain.model.contact import KINDS, BodyStates
+from trackchain.model.simulate import Runner
+from trackchain.params import load_params
+
+P = load_params()
+
+
+@pytest.fixture(scope="module")
+def runner():
+    return Runner(P)
+
+
+def _split(r, s):
+    sub = lambda rows: BodyStates(s.R[rows], s.A[rows], s.v[rows], s.w[rows])  # noqa: E731
+    return sub(r.rows_links), sub(r.rows_wheels)
+
+
+def _evaluate(r, s):
+    return r.contact.evaluate(*_split(r, s))
+
+
+def test_initial_layout_is_force_free(runner):
+    cf = _evaluate(runner, runner.body_states())
+    assert np.abs(cf.per_kind).max() < 1.0  # N: overlaps below 1e-8 m (round-off)
+
+
+def test_ground_penetration_gives_k_delta(runner):
+    s = runner.body_states()
+    d = 1e-4
+    cf = _evaluate(runner, BodyStates(s.R - [0, d, 0], s.A, s.v, s.w))
+    g = cf.per_kind[KINDS.index("ground")]
+    lay = runner.veh.layout
+    flat = np.abs(lay.pins[:, 1] - lay.pin_height) < 1e-12
+    flat &= np.roll(flat, -1)  # both pins of the link on the ground run
+    flat = np.concatenate([flat, flat])  # right and left chains
+    assert flat.sum() >= 20
+    np.testing.assert_allclose(g[flat, 1], 9 * P.contact.ground.stiffness * d, rtol=1e-6)
+    assert np.all(g[~flat, 1] < 9 * P.contact.ground.stiffness * d)
+
+
+def test_action_equals_reaction(runner):
+    """Lower the chassis and its wheels 0.3 mm, spin the sprockets and nudge every body:
+    the wheel contacts' forces and moments on links and wheels sum to zero."""
+    s = runner.body_states()
+    rng = np.random.default_rng(0)
+    R = s.R.copy()
+    rows_w = runner.rows_wheels
+    R[rows_w, 1] -= 3e-4
+    v = rng.normal(size=s.v.shape) * 0.05
+    w = rng.normal(size=s.w.shape) * 0.2
+    st = BodyStates(R, s.A, v, w)
+    L, W = _split(runner, st)
+    cf = runner.contact.evaluate(L, W)
+    wheel = [KINDS.index(k) for k in ("sprocket", "rollers", "carrier", "idler", "side_stop")]
+    f_links = cf.per_kind[wheel].sum((0, 1))
+    # moments about the origin: link moment about CoM + R x F
+    m_links = (np.cross(L.R, cf.per_kind[wheel].sum(0)) + 0).sum(0)
+    ground = KINDS.index("ground")
+    m_links_total = np.cross(L.R, cf.link_force).sum(0) + cf.link_torque.sum(0)
+    m_ground = np.nansum(np.cross(cf.points[ground], cf.per_kind[ground]), axis=0)
+    m_wheels = np.cross(W.R, cf.wheel_force).sum(0) + cf.wheel_torque.sum(0)
+    assert np.abs(cf.per_kind[wheel]).max() > 1e3  # the perturbation did load the contacts
+    np.testing.assert_allclose(f_links + cf.wheel_force.sum(0), 0.0, atol=1e-6 * np.abs(
+        cf.wheel_force).max())
+    np.testing.assert_allclose(m_links_total - m_ground + m_wheels, 0.0,
+                               atol=1e-6 * np.abs(cf.wheel_torque).max() + 1e-3)
+    _ = m_links
+
+
+def test_side_stops_restore_a_shifted_chain(runner):
+    s = runner.body_states()
+    R = s.R.copy()
+    shift = 0.008
+    right = runner.rows_links[: P.track.links_per_chain]
+    R[right, 2] += shift
+    R[right, 1] += 2e-4  # lift off the rollers a little: no rail contact
+    cf = _evaluate(runner, BodyStates(R, s.A, s.v, s.w))
+    fz = cf.per_kind[KINDS.index("side_stop"), : P.track.links_per_chain, 2]
+    active = fz != 0
+    assert active.sum() >= 7  # under the rollers, the idler and the sprocket
+    assert np.all(fz[active] < 0)  # pushed back
+    excess = shift - P.contact.side_stop.clearance
+    per_pair = P.contact.side_stop.stiffness * excess
+    ratio = -fz[active] / per_pair
+    np.testing.assert_allclose(ratio, np.round(ratio), atol=1e-6)  # whole wheels' worth
