@@ -65,12 +65,17 @@ def format_modes_table(s: dict) -> str:
     return "\n".join(lines)
 
 
-def _add_info(sub) -> None:
-    p = sub.add_parser("info", help="build the vehicle model and print its counts",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+def _vehicle_parser(sub, name: str, help_: str):
+    """A subcommand with the vehicle's common options (--config, --links)."""
+    p = sub.add_parser(name, help=help_, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     p.add_argument("--config", default=None,
                    help="parameter file (TOML); default: the packaged paper vehicle")
     p.add_argument("--links", default="rigid", help="link model: rigid (ffrf: not yet)")
+    return p
+
+
+def _add_info(sub) -> None:
+    p = _vehicle_parser(sub, "info", "build the vehicle model and print its counts")
     p.add_argument("--json", action="store_true", help="print the counts as JSON")
     p.set_defaults(func=cmd_info)
 
@@ -90,11 +95,7 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def _add_simulate(sub) -> None:
-    p = sub.add_parser("simulate", help="run the vehicle (default: the paper's forward motion)",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("--config", default=None,
-                   help="parameter file (TOML); default: the packaged paper vehicle")
-    p.add_argument("--links", default="rigid", help="link model: rigid (ffrf: not yet)")
+    p = _vehicle_parser(sub, "simulate", "run the vehicle (default: the paper's forward motion)")
     p.add_argument("--t-end", type=float, default=None,
                    help="simulated time, s (default: [simulation] t_end of the config, 3 s)")
     p.add_argument("--dt", type=float, default=None,

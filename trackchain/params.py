@@ -17,7 +17,7 @@ import typing
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 MESH_NAMES = ("coarse", "paper", "fine")
 
@@ -262,36 +262,46 @@ class Sprocket:
 
 
 @dataclass(frozen=True)
-class Rollers:
-    count: int = 7
-    radius: float = 0.10
-    mass: float = 25.0
-    width: float = 0.15
+class _Wheel:
+    """A wheel: rail contact radius m, mass kg, width m (a solid disc for its inertia)."""
+
+    section: ClassVar[str] = "wheel"
+    radius: float = 0.1
+    mass: float = 10.0
+    width: float = 0.1
 
     def __post_init__(self) -> None:
-        _require(isinstance(self.count, int) and 1 <= self.count <= 20,
-                 f"rollers.count = {self.count!r}: must be an integer in [1, 20]")
-        _check_positive_fields(self, "rollers")
+        _check_positive_fields(self, self.section)
 
 
 @dataclass(frozen=True)
-class Idler:
+class Rollers(_Wheel):
+    section: ClassVar[str] = "rollers"
+    radius: float = 0.10
+    mass: float = 25.0
+    width: float = 0.15
+    count: int = 7
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        _require(isinstance(self.count, int) and 1 <= self.count <= 20,
+                 f"rollers.count = {self.count!r}: must be an integer in [1, 20]")
+
+
+@dataclass(frozen=True)
+class Idler(_Wheel):
+    section: ClassVar[str] = "idler"
     radius: float = 0.25
     mass: float = 100.0
     width: float = 0.15
 
-    def __post_init__(self) -> None:
-        _check_positive_fields(self, "idler")
-
 
 @dataclass(frozen=True)
-class Carrier:
+class Carrier(_Wheel):
+    section: ClassVar[str] = "carrier"
     radius: float = 0.08
     mass: float = 15.0
     width: float = 0.12
-
-    def __post_init__(self) -> None:
-        _check_positive_fields(self, "carrier")
 
 
 @dataclass(frozen=True)

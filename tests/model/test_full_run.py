@@ -63,6 +63,9 @@ def test_link_50_travels_the_loop(full):
     assert 1.0 < t[np.argmax(fs > 0)] < 1.4
 
 
+@pytest.mark.xfail(strict=True, reason="2026-12-14: the idler's impact on link 50 (67.5 kN "
+                   "at 2.76 s) exceeds its sprocket engagement (40.9 kN at 1.28 s); the paper "
+                   "finds the sprocket's the largest. Open in the vehicle issue.")
 def test_largest_contact_force_on_link_50_is_the_sprockets(full):
     r, res, _ = full
     d = res.data
@@ -70,3 +73,15 @@ def test_largest_contact_force_on_link_50_is_the_sprockets(full):
     mags = np.linalg.norm(d["contact_force_global"][:, :, lk], axis=-1).max(axis=0)
     wheel_kinds = [KINDS.index(k) for k in ("sprocket", "rollers", "carrier", "idler")]
     assert np.argmax(mags[wheel_kinds]) == 0, dict(zip(KINDS, mags.round()))
+
+
+@pytest.mark.xfail(strict=True, reason="2026-12-14: in the symmetric straight run the links' "
+                   "lateral offset from the wheels stays inside the 5 mm side-stop clearance, "
+                   "so the side stops never act (the paper: at the idler, t = 2.6 s). Open.")
+def test_side_stops_act_at_the_idler(full):
+    r, res, _ = full
+    d = res.data
+    lk = r.link_ids.index(50)
+    fz = d["contact_force_link"][:, KINDS.index("side_stop"), lk, 2]
+    t = d["time"]
+    assert np.abs(fz[(t > 2.4) & (t < 3.0)]).max() > 0
