@@ -61,3 +61,21 @@ def test_simulate_bad_input_exit_2(tmp_path, capsys):
     assert main(["simulate", "--dt", "-1", "--out", str(tmp_path)]) == 2
     assert "simulation.dt" in capsys.readouterr().err
     assert not (tmp_path / "results.h5").exists()
+
+
+def test_failed_run_exits_1_and_keeps_its_results(tmp_path, capsys):
+    from trackchain.params import default_config_path
+
+    cfg = tmp_path / "stiff.toml"
+    cfg.write_text(default_config_path().read_text().replace(
+        "stiffness = 1e7             # N/m (chosen)", "stiffness = 1e12            # N/m")
+        .replace("damping = 5e3               # N s/m (chosen)", "damping = 0.0"))
+    out = tmp_path / "run"
+    assert main(["simulate", "--config", str(cfg), "--t-end", "0.05", "--dt", "1e-3",
+                 "--out", str(out), "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert "t = " in err and "likely cause" in err
+    s = json.loads((out / "summary.json").read_text())
+    assert not s["completed"]
+    r = read_results(out / "results.h5")
+    assert not r["attrs"]["completed"] and len(r["time"]) >= 1

@@ -172,10 +172,12 @@ class Runner:
 
 
 def run(params: Params, t_end: float | None = None, dt: float | None = None,
-        progress: bool = True, runner: Runner | None = None) -> RunResult:
+        progress: bool = True, runner: Runner | None = None,
+        newton: dict | None = None) -> RunResult:
     """Simulate ``params`` (default: its [simulation] t_end and dt) and record every output
     step. Never raises for a failed integration: ``completed`` is False and ``message`` says
-    when and why; the data up to that time are returned."""
+    when and why; the data up to that time are returned. ``newton`` overrides Exudyn's
+    ``timeIntegration.newton`` settings (benchmarks)."""
     import exudyn as exu
 
     sim = params.simulation
@@ -215,6 +217,8 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
     ss.timeIntegration.endTime = steps * h
     ss.timeIntegration.generalizedAlpha.spectralRadius = sim.spectral_radius
     ss.timeIntegration.newton.useModifiedNewton = True
+    for key, value in (newton or {}).items():
+        setattr(ss.timeIntegration.newton, key, value)
     ss.timeIntegration.adaptiveStep = False
     ss.timeIntegration.verboseMode = 0
     ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
