@@ -61,14 +61,17 @@ def test_momentum_balance_with_the_ground(tmp_path):
                        for b in r.body_ids])
     momentum = np.einsum("b,tbi->ti", masses, d["velocity"])
     ground = d["contact_force_global"][:, KINDS.index("ground")].sum(1)  # (n, 3)
-    impulse = np.cumsum(ground, axis=0) * h
-    gravity = masses.sum() * 9.81 * h * np.arange(1, len(d["time"]) + 1)
-    lhs = impulse[:-1]
-    lhs[:, 1] -= gravity[:-1]
+    # record n holds the loads of the step that ended at t_n (none at t_0)
+    impulse = np.cumsum(ground, axis=0)[1:] * h
+    gravity = masses.sum() * 9.81 * h * np.arange(1, len(d["time"]))
+    lhs = impulse.copy()
+    lhs[:, 1] -= gravity
     dP = momentum[1:] - momentum[0]
     one_step = h * np.abs(ground[:, :2]).max()
-    assert np.abs(lhs[:, :2] - dP[:, :2]).max() < 1.5 * one_step
-    assert gravity[-2] > 20 * one_step  # the balance is not trivially small
+    err = np.abs(lhs[:, :2] - dP[:, :2]).max()
+    print(f"momentum balance error {err:.3g} N s, one step's impulse {one_step:.3g} N s")
+    assert err < 1.5 * one_step
+    assert gravity[-1] > 20 * one_step  # the balance is not trivially small
     assert np.abs(ground[:, 1]).max() > 0.3 * masses.sum() * 9.81  # the ground did carry it
 
 

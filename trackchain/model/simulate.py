@@ -23,7 +23,7 @@ from trackchain.model.assembly import (
     set_drive,
     wheel_numbers,
 )
-from trackchain.model.contact import BodyStates, ContactModel
+from trackchain.model.contact import KINDS, BodyStates, ContactForces, ContactModel
 from trackchain.params import Params
 
 
@@ -102,6 +102,11 @@ class Runner:
         self.joint_objs = [self.veh.wheel_joints.get(j, self.veh.link_joints.get(j))
                            for j in self.joint_ids]
         self.contact_s = 0.0
+        n_l, n_w = len(self.link_ids), len(self.wheel_ids)
+        z = np.zeros
+        nk = len(KINDS)
+        self.applied = ContactForces(z((nk, n_l, 3)), np.full((nk, n_l, 3), np.nan),
+                                     z((n_l, 3)), z((n_l, 3)), z((n_w, 3)), z((n_w, 3)))
 
     def states(self, predict: float = 0.0) -> tuple[np.ndarray, ...]:
         """Positions (nb, 3), Euler parameters (nb, 4), their rates, accelerations of every
@@ -202,10 +207,11 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
             state["fail"] = (f"state not finite at t = {t:.5f} s (step {k}); likely cause: "
                              "contact penetration too deep for the step size (reduce dt)")
             return False
-        set_drive(r.veh, t + h)  # the constraint holds at the end of the step
-        cf = r.apply_contact(h)
         if k % out_every == 0:
-            r.record(rec, t, cf)
+            # the state at t was reached under the loads of the step just ended: record those
+            r.record(rec, t, r.applied)
+        set_drive(r.veh, t + h)  # the constraint holds at the end of the step
+        r.applied = r.apply_contact(h)
         state["step"] = k + 1
         if bar is not None and k % 200 == 0:
             bar.update(min(200, steps - bar.n))
