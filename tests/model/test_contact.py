@@ -63,18 +63,16 @@ def test_action_equals_reaction(runner):
     cf = runner.contact.evaluate(L, W)
     wheel = [KINDS.index(k) for k in ("sprocket", "rollers", "carrier", "idler", "side_stop")]
     f_links = cf.per_kind[wheel].sum((0, 1))
-    # moments about the origin: link moment about CoM + R x F
-    m_links = (np.cross(L.R, cf.per_kind[wheel].sum(0)) + 0).sum(0)
-    ground = KINDS.index("ground")
-    m_links_total = np.cross(L.R, cf.link_force).sum(0) + cf.link_torque.sum(0)
-    m_ground = np.nansum(np.cross(cf.points[ground], cf.per_kind[ground]), axis=0)
+    # moments about the origin (R x F + moment about the CoM) of the wheel contacts
+    m_links = (np.cross(L.R, cf.per_kind[wheel].sum(0)) + cf.moments[wheel].sum(0)).sum(0)
     m_wheels = np.cross(W.R, cf.wheel_force).sum(0) + cf.wheel_torque.sum(0)
     assert np.abs(cf.per_kind[wheel]).max() > 1e3  # the perturbation did load the contacts
     np.testing.assert_allclose(f_links + cf.wheel_force.sum(0), 0.0, atol=1e-6 * np.abs(
         cf.wheel_force).max())
-    np.testing.assert_allclose(m_links_total - m_ground + m_wheels, 0.0,
+    np.testing.assert_allclose(m_links + m_wheels, 0.0,
                                atol=1e-6 * np.abs(cf.wheel_torque).max() + 1e-3)
-    _ = m_links
+    # per-kind moments add up to the resultant torque on each link
+    np.testing.assert_allclose(cf.moments.sum(0), cf.link_torque, atol=1e-9)
 
 
 def test_side_stops_restore_a_shifted_chain(runner):

@@ -33,6 +33,8 @@ LAYOUT = {  # dataset -> (record key, description)
     "cut/force": ("cut_force", "spring-damper forces (n_out, 2 sides, 2 pin ends, 3) N"),
     "contact/force_global": ("contact_force_global", "(n_out, 6 kinds, 84 links, 3) N"),
     "contact/force_link": ("contact_force_link", "(n_out, 6, 84, 3) N, link frame"),
+    "contact/moment_global": ("contact_moment_global",
+                              "(n_out, 6, 84, 3) N m about the link centre of mass, global"),
     "contact/point_global": ("contact_point_global", "(n_out, 6, 84, 3) m, NaN if none"),
     "sprocket/angle": ("sprocket_angle", "(n_out, 2) rad about Z, right and left"),
 }

@@ -35,12 +35,14 @@ class BodyStates:
 
 @dataclass(frozen=True)
 class ContactForces:
-    """per_kind (6, n_links, 3) N global force of each kind on each link; points
-    (6, n_links, 3) m its (force-weighted) point of application; link_force/link_torque
+    """per_kind (6, n_links, 3) N global force of each kind on each link; moments
+    (6, n_links, 3) N m its moment about the link's centre of mass (global); points
+    (6, n_links, 3) m the point on the resultant's line nearest the CoM; link_force/link_torque
     (n_links, 3) resultant at each link's centre of mass; wheel_force/wheel_torque
     (n_wheels, 3) on the wheels (about their centres)."""
 
     per_kind: np.ndarray
+    moments: np.ndarray
     points: np.ndarray
     link_force: np.ndarray
     link_torque: np.ndarray
@@ -106,7 +108,7 @@ class ContactModel:
         f2 = np.sum(per_kind**2, -1, keepdims=True)
         arm = _cross(per_kind, moment) / np.maximum(f2, 1e-30)
         points = np.where(f2 > 0, links.R[None] + arm, np.nan)
-        return ContactForces(per_kind, points, per_kind.sum(0), moment.sum(0),
+        return ContactForces(per_kind, moment, points, per_kind.sum(0), moment.sum(0),
                              wf.reshape(-1, 3), wt.reshape(-1, 3))
 
     # ------------------------------------------------------------------------------------

@@ -105,8 +105,9 @@ class Runner:
         n_l, n_w = len(self.link_ids), len(self.wheel_ids)
         z = np.zeros
         nk = len(KINDS)
-        self.applied = ContactForces(z((nk, n_l, 3)), np.full((nk, n_l, 3), np.nan),
-                                     z((n_l, 3)), z((n_l, 3)), z((n_w, 3)), z((n_w, 3)))
+        self.applied = ContactForces(z((nk, n_l, 3)), z((nk, n_l, 3)),
+                                     np.full((nk, n_l, 3), np.nan), z((n_l, 3)), z((n_l, 3)),
+                                     z((n_w, 3)), z((n_w, 3)))
 
     def states(self, predict: float = 0.0) -> tuple[np.ndarray, ...]:
         """Positions (nb, 3), Euler parameters (nb, 4), their rates, accelerations of every
@@ -172,6 +173,7 @@ class Runner:
                 angular_acceleration_body=np.einsum("nij,nj->ni", Gb, qtt[:, 3:]),
                 joint_multipliers=mult, joint_force_local=fj, joint_torque_local=mj,
                 cut_force=cut, contact_force_global=cf.per_kind,
+                contact_moment_global=cf.moments,
                 contact_force_link=per_link_frame, contact_point_global=cf.points,
                 sprocket_angle=np.array(angle))
 
