@@ -113,15 +113,20 @@ class ContactModel:
 
     # ------------------------------------------------------------------------------------
     def _ground(self, L: BodyStates, per_kind, moment) -> None:
+        """Nine grouser points of every link within reach of the ground (Y = 0)."""
         c = self.p.contact
-        r = L.A @ self.ground_pts.T  # (2, n, 3, 9) arms from CoM
-        r = np.swapaxes(r, -1, -2)  # (2, n, 9, 3)
-        x = L.R[:, :, None] + r
-        v = L.v[:, :, None] + _cross(L.w[:, :, None], r)
+        reach = np.linalg.norm(self.ground_pts, axis=1).max()
+        si, li = np.nonzero(L.R[..., 1] < reach)
+        if not len(si):
+            return
+        A, R, vl, wl = L.A[si, li], L.R[si, li], L.v[si, li], L.w[si, li]
+        r = np.swapaxes(A @ self.ground_pts.T, -1, -2)  # (m, 9, 3) arms from CoM
+        x = R[:, None] + r
+        v = vl[:, None] + _cross(wl[:, None], r)
         delta, ddot = -x[..., 1], -v[..., 1]
         fn = law.kelvin_voigt(delta, ddot, c.ground.stiffness, c.ground.damping)
-        ex = _flat_unit(L.A[..., 0])[:, :, None]
-        ez = _flat_unit(L.A[..., 2])[:, :, None]
+        ex = _flat_unit(A[..., 0])[:, None]
+        ez = _flat_unit(A[..., 2])[:, None]
         slip = np.stack([np.sum(v * ex, -1), np.sum(v * ez, -1)], -1)
         ft = law.coulomb(slip, fn, np.array([c.ground.friction_longitudinal,
                                               c.ground.friction_lateral]),
@@ -129,8 +134,8 @@ class ContactModel:
         f = ft[..., :1] * ex + ft[..., 1:] * ez
         f[..., 1] += fn
         k = KINDS.index("ground")
-        per_kind[k] = f.sum(2)
-        moment[k] = _cross(r, f).sum(2)
+        per_kind[k, si, li] = f.sum(1)
+        moment[k, si, li] = _cross(r, f).sum(1)
 
     def _rails(self, L: BodyStates, W: BodyStates, per_kind, moment, wf, wt) -> None:
         """Idler, rollers and carrier on both rails of every link, surface and edge contact.
