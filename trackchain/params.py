@@ -360,9 +360,9 @@ class CutJoint:
     """Compliant revolute force element closing each chain (paper: 1.3e8 N/m, 3.0e5 N s/m).
 
     Modelled as two Cartesian spring-dampers, each carrying half the stiffness and damping, at
-    the two ends of the pin, ``pin_end_spacing`` apart along it: translation is held with
-    the paper's stiffness, the rotation about the pin is free and the tilt about the other two
-    axes is held with stiffness * spacing^2 / 4 * 2.
+    the two ends of the pin, ``pin_end_spacing`` (s) apart along it: translation is held with
+    the paper's stiffness k, the rotation about the pin is free and the tilt about the other
+    two axes is held with k s^2 / 4 (1.9e6 N m/rad for the defaults).
     """
 
     stiffness: float = 1.3e8
