@@ -47,6 +47,7 @@ def simulate_job(params: Params, out_dir: str | Path, progress: bool = True) -> 
     summary = summarise(runner, res)
     write_results(out / "results.h5", res.data, params=params, body_numbers=runner.body_ids,
                   joint_numbers=runner.joint_ids, link_numbers=runner.link_ids, kinds=KINDS,
+                  joint_data=runner.joint_data,
                   attrs={"completed": res.completed, "message": res.message, "links": "rigid",
                          "link_center_of_mass_m": runner.veh.link_props.center_of_mass,
                          "link_inertia_kgm2": runner.veh.link_props.inertia,

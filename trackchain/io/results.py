@@ -40,8 +40,19 @@ LAYOUT = {  # dataset -> (record key, description)
 }
 
 
+JOINT_DATA = {  # static joint description (from the built system), order joints/number
+    "body0": "paper number of the joint's body 0 (its multipliers' force acts on it, +)",
+    "body1": "paper number of body 1",
+    "u0": "(102, 3) m, joint point in body 0's frame, from its centre of mass",
+    "u1": "(102, 3) m, joint point in body 1's frame",
+    "H0": "(102, 3, 3) joint frame axes (columns) in body 0's frame",
+    "H1": "(102, 3, 3) joint frame axes (columns) in body 1's frame",
+}
+
+
 def write_results(path: str | Path, data: dict[str, np.ndarray], *, params, body_numbers,
-                  joint_numbers, link_numbers, kinds, attrs: dict) -> Path:
+                  joint_numbers, link_numbers, kinds, attrs: dict,
+                  joint_data: dict[str, np.ndarray] | None = None) -> Path:
     """Write the records of a run to ``path`` (HDF5) atomically."""
     path = Path(path)
     import exudyn
@@ -62,6 +73,10 @@ def write_results(path: str | Path, data: dict[str, np.ndarray], *, params, body
             f["joints/number"] = np.asarray(joint_numbers)
             f["contact/link_number"] = np.asarray(link_numbers)
             f["contact/kinds"] = np.array(kinds, dtype="S")
+            for key, desc in JOINT_DATA.items():
+                if joint_data is not None and key in joint_data:
+                    f[f"joints/{key}"] = joint_data[key]
+                    f[f"joints/{key}"].attrs["description"] = desc
             for name, (key, desc) in LAYOUT.items():
                 if key in data:
                     ds = f.create_dataset(name, data=data[key], compression="gzip",

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from trackchain.kinematics import G_bar, rotation_from_ep
 from trackchain.model.assembly import (
     Vehicle,
     build_vehicle,
@@ -26,27 +27,11 @@ from trackchain.model.assembly import (
 from trackchain.model.contact import KINDS, BodyStates, ContactForces, ContactModel
 from trackchain.params import Params
 
+__all__ = ["G_bar", "rotation_from_ep", "run", "Runner", "summarise", "joint_residual"]
+
 
 class SimulationError(RuntimeError):
     """The integration failed (Newton did not converge, or the state is not finite)."""
-
-
-def rotation_from_ep(ep: np.ndarray) -> np.ndarray:
-    """Rotation matrices (n, 3, 3) body->global from Euler parameters (n, 4) (normalised)."""
-    e = ep / np.linalg.norm(ep, axis=1, keepdims=True)
-    e0, e1, e2, e3 = e.T
-    rows = [[e0**2 + e1**2 - e2**2 - e3**2, 2 * (e1 * e2 - e0 * e3), 2 * (e1 * e3 + e0 * e2)],
-            [2 * (e1 * e2 + e0 * e3), e0**2 - e1**2 + e2**2 - e3**2, 2 * (e2 * e3 - e0 * e1)],
-            [2 * (e1 * e3 - e0 * e2), 2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2]]
-    return np.stack([np.stack(r, -1) for r in rows], 1)
-
-
-def G_bar(ep: np.ndarray) -> np.ndarray:
-    """G-bar (n, 3, 4): body angular velocity = G-bar theta_dot (MODEL.md section 1)."""
-    e0, e1, e2, e3 = ep.T
-    return 2 * np.stack([np.stack([-e1, e0, e3, -e2], -1),
-                         np.stack([-e2, -e3, e0, e1], -1),
-                         np.stack([-e3, e2, -e1, e0], -1)], 1)
 
 
 @dataclass
@@ -101,6 +86,7 @@ class Runner:
         self.joint_ids = sorted(self.veh.wheel_joints) + sorted(self.veh.link_joints)
         self.joint_objs = [self.veh.wheel_joints.get(j, self.veh.link_joints.get(j))
                            for j in self.joint_ids]
+        self.joint_data = self._joint_data()
         self.contact_s = 0.0
         n_l, n_w = len(self.link_ids), len(self.wheel_ids)
         z = np.zeros
@@ -108,6 +94,23 @@ class Runner:
         self.applied = ContactForces(z((nk, n_l, 3)), z((nk, n_l, 3)),
                                      np.full((nk, n_l, 3), np.nan), z((n_l, 3)), z((n_l, 3)),
                                      z((n_w, 3)), z((n_w, 3)))
+
+    def _joint_data(self) -> dict[str, np.ndarray]:
+        """Static description of every revolute joint (order ``joint_ids``): paper numbers of
+        its bodies 0 and 1, marker positions u0, u1 (m, body frames, from the CoM) and joint
+        frame rotations H0, H1 (body -> joint frame axes, as columns)."""
+        mbs = self.mbs
+        body_of = {int(v): k for k, v in self.veh.bodies.items()}
+        out = {k: [] for k in ("body0", "body1", "u0", "u1", "H0", "H1")}
+        for o in self.joint_objs:
+            ob = mbs.GetObject(o)
+            for k, (mk, rot) in enumerate(zip(ob["markerNumbers"],
+                                              (ob["rotationMarker0"], ob["rotationMarker1"]))):
+                m = mbs.GetMarker(mk)
+                out[f"body{k}"].append(body_of[int(m["bodyNumber"])])
+                out[f"u{k}"].append(np.asarray(m["localPosition"], float))
+                out[f"H{k}"].append(np.asarray(m["localHT"])[:3, :3] @ np.asarray(rot))
+        return {k: np.array(v) for k, v in out.items()}
 
     def states(self, predict: float = 0.0) -> tuple[np.ndarray, ...]:
         """Positions (nb, 3), Euler parameters (nb, 4), their rates, accelerations of every

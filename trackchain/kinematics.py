@@ -1,0 +1,35 @@
+"""Rigid-body kinematics with Euler parameters (MODEL.md section 1), pure numpy.
+
+theta = [e0, e1, e2, e3]; A (body -> global); G-bar with omega-bar = G-bar theta_dot,
+alpha-bar = G-bar theta_ddot, G-bar G-bar^T = 4 I.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def rotation_from_ep(ep: np.ndarray) -> np.ndarray:
+    """Rotation matrices (n, 3, 3) body->global from Euler parameters (n, 4) (normalised)."""
+    e = ep / np.linalg.norm(ep, axis=-1, keepdims=True)
+    e0, e1, e2, e3 = np.moveaxis(e, -1, 0)
+    rows = [[e0**2 + e1**2 - e2**2 - e3**2, 2 * (e1 * e2 - e0 * e3), 2 * (e1 * e3 + e0 * e2)],
+            [2 * (e1 * e2 + e0 * e3), e0**2 - e1**2 + e2**2 - e3**2, 2 * (e2 * e3 - e0 * e1)],
+            [2 * (e1 * e3 - e0 * e2), 2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2]]
+    return np.stack([np.stack(r, -1) for r in rows], -2)
+
+
+def G_bar(ep: np.ndarray) -> np.ndarray:
+    """G-bar (..., 3, 4): body angular velocity = G-bar theta_dot."""
+    e0, e1, e2, e3 = np.moveaxis(ep, -1, 0)
+    return 2 * np.stack([np.stack([-e1, e0, e3, -e2], -1),
+                         np.stack([-e2, -e3, e0, e1], -1),
+                         np.stack([-e3, e2, -e1, e0], -1)], -2)
+
+
+def skew(u: np.ndarray) -> np.ndarray:
+    """Skew matrices (..., 3, 3) with skew(u) v = u x v."""
+    z = np.zeros(u.shape[:-1])
+    return np.stack([np.stack([z, -u[..., 2], u[..., 1]], -1),
+                     np.stack([u[..., 2], z, -u[..., 0]], -1),
+                     np.stack([-u[..., 1], u[..., 0], z], -1)], -2)
