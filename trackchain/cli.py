@@ -122,6 +122,25 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_postprocess(sub) -> None:
+    p = sub.add_parser("postprocess", help="reactions, modal forces, modal response and "
+                       "stresses from DIR/results.h5",
+                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument("dir", help="run directory holding results.h5")
+    p.add_argument("--link", type=int, default=50, help="link number (23-106)")
+    p.add_argument("--modes", type=int, default=10, help="elastic modes (1-10)")
+    p.add_argument("--force", action="store_true", help="overwrite existing postproc files")
+    p.set_defaults(func=cmd_postprocess)
+
+
+def cmd_postprocess(args: argparse.Namespace) -> int:
+    from trackchain.jobs import postprocess_job
+
+    s = postprocess_job(args.dir, args.link, args.modes, args.force)
+    print(json.dumps(s["elements"], indent=2))
+    return 0
+
+
 def _add_figures(sub) -> None:
     p = sub.add_parser("figures", help="the paper's figures from the files in DIR",
                        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
@@ -150,6 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_modes(sub)
     _add_info(sub)
     _add_simulate(sub)
+    _add_postprocess(sub)
     _add_figures(sub)
     return parser
 

@@ -65,3 +65,32 @@ def figures_job(run_dir: str | Path, link: int = 50) -> list[Path]:
     if not (23 <= link <= 106):
         raise ParameterError(f"link = {link}: must be a link number in [23, 106]")
     return vehicle_figures(read_results(run_dir / "results.h5"), run_dir / "figures", link)
+
+
+def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
+                    force: bool = False) -> dict:
+    """``postproc.h5`` and ``postproc_summary.json`` in ``run_dir`` from its results.h5."""
+    from trackchain.io.results import read_results, write_postproc
+    from trackchain.postproc.pipeline import postprocess_link, summary
+
+    run_dir = Path(run_dir)
+    targets = [run_dir / "postproc.h5", run_dir / "postproc_summary.json"]
+    if not force and any(p.exists() for p in targets):
+        raise ParameterError(f"{targets[0].parent}: postproc files exist; pass --force to "
+                             "overwrite them")
+    if not (23 <= link <= 106):
+        raise ParameterError(f"link = {link}: must be a link number in [23, 106]")
+    try:
+        res = read_results(run_dir / "results.h5")
+    except (FileNotFoundError, ValueError) as exc:
+        raise ParameterError(str(exc)) from exc
+    missing = [k for k in ("joints/multipliers", "joints/body0", "contact/moment_global",
+                           "bodies/angular_acceleration_body") if k not in res]
+    if missing:
+        raise ParameterError(f"{run_dir / 'results.h5'}: missing dataset {missing[0]} "
+                             "(written by an older trackchain? run simulate again)")
+    post = postprocess_link(res, link, n_modes)
+    s = summary(post)
+    write_postproc(targets[0], post, s)
+    write_json(targets[1], s)
+    return s

@@ -450,6 +450,11 @@ def _build(cls: type, data: dict[str, Any], path: str) -> Any:
     return cls(**kwargs)
 
 
+def params_from_dict(data: dict[str, Any]) -> Params:
+    """Validate a parameter set given as nested dicts (as ``dataclasses.asdict`` writes it)."""
+    return _build(Params, data, "")
+
+
 def default_config_path() -> Path:
     """The packaged parameter file of the paper's vehicle."""
     return Path(str(resources.files("trackchain") / "data" / "paper_vehicle.toml"))

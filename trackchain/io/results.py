@@ -102,3 +102,34 @@ def read_results(path: str | Path) -> dict:
 
         f.visititems(visit)
     return out
+
+
+POSTPROC_FORMAT = "trackchain-postproc"
+
+
+def write_postproc(path: str | Path, post, summary: dict) -> Path:
+    """Write a :class:`trackchain.postproc.pipeline.LinkPost` to HDF5, atomically."""
+    path = Path(path)
+    import trackchain
+
+    with atomic_path(path) as tmp:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["format"] = POSTPROC_FORMAT
+            f.attrs["version"] = VERSION
+            f.attrs["trackchain_version"] = trackchain.__version__
+            f.attrs["link"] = post.link
+            f.attrs["summary_json"] = json.dumps(summary)
+            f["time"] = post.time
+            f["frequencies_hz"] = post.frequencies_hz
+            f["damping_ratio"] = post.damping
+            for name, q in post.modal_forces.items():
+                f[f"modal_forces/{name.replace(':', '_')}"] = q
+            f["modal_coordinates/dynamic"] = post.P_dynamic
+            f["modal_coordinates/static"] = post.P_static
+            f["picks/names"] = np.array(list(post.picks), dtype="S")
+            f["picks/elements"] = np.array(list(post.picks.values()))
+            f["picks/stress_dynamic"] = post.stress_dynamic
+            f["picks/stress_static"] = post.stress_static
+            f["elements/peak_von_mises_dynamic"] = post.peak_vm_dynamic
+            f["elements/peak_von_mises_static"] = post.peak_vm_static
+    return path

@@ -1,0 +1,64 @@
+"""`trackchain postprocess` on a short saved run: files, refusals, and the physics checks
+that hold on any run (Newton-Euler balance, vanishing rigid-field modal forces)."""
+
+import json
+
+import h5py
+import numpy as np
+import pytest
+
+from trackchain.cli import main
+from trackchain.io.results import read_results
+from trackchain.jobs import checked_params, simulate_job
+from trackchain.params import load_params
+from trackchain.postproc.pipeline import postprocess_link
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("pp")
+    simulate_job(checked_params(load_params(), 0.05, None), out, progress=False)
+    return out
+
+
+def test_link_postprocessing(run_dir):
+    post = postprocess_link(read_results(run_dir / "results.h5"), 50, 6)
+    n_t = len(post.time)
+    assert post.P_dynamic.shape == post.P_static.shape == (n_t, 6)
+    assert post.stress_dynamic.shape == (n_t, 3, 6)
+    assert post.ne_force_residual < 1e-6 * post.peak_joint_force
+    q = post.modal_forces
+    big = max(np.abs(q["contact"]).max(), np.abs(q["joints"]).max())
+    assert np.abs(q["gravity"]).max() < 1e-9 * big  # rigid fields: M-orthogonal to the modes
+    assert np.abs(q["inertia"]).max() < 1e-9 * big
+    np.testing.assert_allclose(post.P_static, (q["contact"] + q["joints"] + q["gravity"])
+                               / (2 * np.pi * post.frequencies_hz) ** 2)
+
+
+def test_postprocess_command(run_dir, capsys):
+    assert main(["postprocess", str(run_dir), "--modes", "4"]) == 0
+    s = json.loads((run_dir / "postproc_summary.json").read_text())
+    assert set(s["elements"]) == {"element_865_pin_region", "element_834_shoe_plate",
+                                  "element_1354_max_shear"}
+    with h5py.File(run_dir / "postproc.h5") as f:
+        assert f["modal_coordinates/dynamic"].shape[1] == 4
+    assert main(["postprocess", str(run_dir)]) == 2  # nothing overwritten without --force
+    assert "--force" in capsys.readouterr().err
+    assert main(["postprocess", str(run_dir), "--force", "--link", "107"]) == 2
+    assert "link = 107" in capsys.readouterr().err
+
+
+def test_postprocess_refuses_foreign_or_incomplete_files(tmp_path, run_dir, capsys):
+    with h5py.File(tmp_path / "results.h5", "w") as f:
+        f.attrs["format"] = "other"
+    assert main(["postprocess", str(tmp_path)]) == 2
+    assert "not a trackchain-results file" in capsys.readouterr().err
+    import shutil
+
+    d2 = tmp_path / "old"
+    d2.mkdir()
+    shutil.copy(run_dir / "results.h5", d2 / "results.h5")
+    with h5py.File(d2 / "results.h5", "a") as f:
+        del f["contact/moment_global"]
+    assert main(["postprocess", str(d2)]) == 2
+    assert "missing dataset contact/moment_global" in capsys.readouterr().err

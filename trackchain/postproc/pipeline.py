@@ -1,0 +1,143 @@
+"""The post-processing of one link of a saved run: reactions, modal forces by origin, modal
+response (dynamic) and the static approach, element stresses (MODEL.md sections 6-10).
+
+Dynamic: P'' + 2 zeta w P' + w^2 P = Q with all origins (Duhamel, exact recurrence).
+Static (the paper's comparison): P = Q / w^2 with the contact, joint and gravity forces only
+(no inertia or centrifugal terms).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+
+import numpy as np
+
+from trackchain.fe_link.link import analyse_link, link_stress_modes, paper_reference
+from trackchain.fe_link.stress import max_shear, von_mises
+from trackchain.kinematics import rotation_from_ep
+from trackchain.params import ParameterError, params_from_dict
+from trackchain.postproc.equilibrium import link_reactions, newton_euler_residual
+from trackchain.postproc.modal_forces import KIND_SETS, ModalLink, modal_forces
+from trackchain.postproc.modal_response import duhamel_recursive
+
+STATIC_ORIGINS = ("contact", "joints", "gravity")
+
+
+@dataclass(frozen=True)
+class LinkPost:
+    """Results for one link: time (n_t,), modal forces by origin (n_t, K), dynamic and static
+    modal coordinates (n_t, K), stresses of the named elements (n_t, n_pick, 6) Pa, von Mises
+    of all elements at the dynamic and static peaks (ne,)."""
+
+    link: int
+    time: np.ndarray
+    modal_forces: dict[str, np.ndarray]
+    P_dynamic: np.ndarray
+    P_static: np.ndarray
+    picks: dict[str, int]
+    stress_dynamic: np.ndarray
+    stress_static: np.ndarray
+    peak_vm_dynamic: np.ndarray
+    peak_vm_static: np.ndarray
+    frequencies_hz: np.ndarray
+    damping: np.ndarray
+    ne_force_residual: float
+    ne_moment_residual: float
+    peak_joint_force: float
+
+
+def postprocess_link(res: dict, link: int = 50, n_modes: int = 10, mesh: str = "paper"
+                     ) -> LinkPost:
+    """Post-process ``link`` of the run in ``res`` (``read_results`` output)."""
+    links = list(res["contact/link_number"])
+    if link not in links:
+        raise ParameterError(f"link = {link}: must be a link number in "
+                             f"[{min(links)}, {max(links)}]")
+    if not (1 <= n_modes <= 10):
+        raise ParameterError(f"modes = {n_modes}: must lie in [1, 10] (Table II damping)")
+    params = load_params_from(res)
+    analysis = analyse_link(params.link, mesh, n_modes)
+    ml = ModalLink.from_fe(analysis.fe, analysis.modes)
+    li = links.index(link)
+    row = list(res["bodies/number"]).index(link)
+    t = res["time"]
+    A = rotation_from_ep(res["bodies/euler_parameters"][:, row])
+    kinds = [k.decode() if isinstance(k, bytes) else k for k in res["contact/kinds"]]
+    rx = link_reactions(res)
+    com = analysis.fe.props.center_of_mass
+    pitch = params.link.geometry.pitch
+    arm = {"rear": np.einsum("tij,j->ti", A, np.array([-pitch / 2, 0, 0]) - com),
+           "front": np.einsum("tij,j->ti", A, np.array([pitch / 2, 0, 0]) - com)}
+    wrenches = {}
+    for k, kind in enumerate(kinds):
+        wrenches[f"contact:{kind}"] = (KIND_SETS[kind], res["contact/force_global"][:, k, li],
+                                       res["contact/moment_global"][:, k, li])
+    for end, F, M in (("rear", rx.rear_force[:, li], rx.rear_moment[:, li]),
+                      ("front", rx.front_force[:, li], rx.front_moment[:, li])):
+        wrenches[f"joint:{end}"] = (f"{end}_bore", F, M + np.cross(arm[end], F))
+    Q = modal_forces(ml, A, res["bodies/acceleration"][:, row],
+                     res["bodies/angular_velocity_body"][:, row],
+                     res["bodies/angular_acceleration_body"][:, row], wrenches)
+    groups = {"contact": sum(v for k, v in Q.items() if k.startswith("contact:")),
+              "joints": Q["joint:rear"] + Q["joint:front"],
+              "gravity": Q["gravity"], "inertia": Q["inertia"],
+              "centrifugal": Q["centrifugal"]}
+    table2 = paper_reference()["table2_experimental_modal_analysis"]
+    zeta = np.array(table2["damping_ratio_percent"][:n_modes]) / 100
+    w = analysis.modes.omega
+    total = sum(groups.values())
+    dt = float(t[1] - t[0])
+    P_dyn, _ = duhamel_recursive(dt, total, w, zeta)
+    P_sta = sum(groups[g] for g in STATIC_ORIGINS) / w**2
+    sm = link_stress_modes(analysis.fe, analysis.modes)  # (K, ne, 6)
+    picks = {k: v for k, v in analysis.fe.mesh.picks.items() if k.startswith("element_")}
+    pick_idx = list(picks.values())
+    s_dyn = np.einsum("tk,kei->tei", P_dyn, sm[:, pick_idx])
+    s_sta = np.einsum("tk,kei->tei", P_sta, sm[:, pick_idx])
+    vm_dyn_all = _peak_von_mises(P_dyn, sm)
+    vm_sta_all = _peak_von_mises(P_sta, sm)
+    r_f, r_m = newton_euler_residual(res, rx)
+    peak_f = float(max(np.abs(rx.rear_force).max(), np.abs(rx.front_force).max()))
+    groups_full = {**groups, **{k: v for k, v in Q.items() if ":" in k}}
+    return LinkPost(link, t, groups_full, P_dyn, P_sta, picks, s_dyn, s_sta, vm_dyn_all,
+                    vm_sta_all, analysis.modes.frequencies_hz, zeta,
+                    float(np.abs(r_f[1:]).max()), float(np.abs(r_m[1:]).max()), peak_f)
+
+
+def _peak_von_mises(P: np.ndarray, sm: np.ndarray, chunk: int = 256) -> np.ndarray:
+    """Peak over time of the von Mises stress of every element (ne,), Pa."""
+    peak = np.zeros(sm.shape[1])
+    for i in range(0, len(P), chunk):
+        s = np.einsum("tk,kei->tei", P[i:i + chunk], sm)
+        peak = np.maximum(peak, von_mises(s).max(0))
+    return peak
+
+
+def load_params_from(res: dict):
+    """The parameter set a results file was produced with (validated again)."""
+    return params_from_dict(json.loads(res["attrs"]["params_json"]))
+
+
+def summary(post: LinkPost) -> dict:
+    """postproc_summary.json: peaks of the named elements, ratios, residuals, force shares."""
+    out = {"link": post.link, "frequencies_hz": post.frequencies_hz.tolist(),
+           "damping_ratio": post.damping.tolist(),
+           "newton_euler_force_residual_N": post.ne_force_residual,
+           "newton_euler_moment_residual_Nm": post.ne_moment_residual,
+           "peak_joint_force_N": post.peak_joint_force, "elements": {}}
+    for j, name in enumerate(post.picks):
+        measure = max_shear if "shear" in name else von_mises
+        dyn = float(measure(post.stress_dynamic[:, j]).max())
+        sta = float(measure(post.stress_static[:, j]).max())
+        out["elements"][name] = {"measure": measure.__name__, "peak_dynamic_Pa": dyn,
+                                 "peak_static_Pa": sta, "ratio_dynamic_static": dyn / sta
+                                 if sta > 0 else None}
+    rms = {g: float(np.sqrt(np.mean(post.modal_forces[g] ** 2)))
+           for g in ("contact", "joints", "gravity", "inertia", "centrifugal")}
+    tot = sum(rms.values()) or 1.0
+    out["modal_force_share"] = {g: v / tot for g, v in rms.items()}
+    ratio = post.peak_vm_dynamic / np.maximum(post.peak_vm_static, 1e-300)
+    out["peak_ratio_over_elements"] = {"min": float(ratio.min()), "median": float(
+        np.median(ratio)), "max": float(ratio.max())}
+    return out
