@@ -64,7 +64,19 @@ def figures_job(run_dir: str | Path, link: int = 50) -> list[Path]:
     run_dir = Path(run_dir)
     if not (23 <= link <= 106):
         raise ParameterError(f"link = {link}: must be a link number in [23, 106]")
-    return vehicle_figures(read_results(run_dir / "results.h5"), run_dir / "figures", link)
+    res = read_results(run_dir / "results.h5")
+    paths = vehicle_figures(res, run_dir / "figures", link)
+    pp_file = run_dir / "postproc.h5"
+    if pp_file.is_file():
+        from trackchain.fe_link.link import build_link
+        from trackchain.io.results import read_postproc
+        from trackchain.postproc.pipeline import load_params_from
+        from trackchain.visuals.postproc import postproc_figures
+
+        pp = read_postproc(pp_file)
+        mesh = build_link(load_params_from(res).link, "paper").mesh
+        paths += postproc_figures(pp, run_dir / "figures", mesh.centroids())
+    return paths
 
 
 def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,

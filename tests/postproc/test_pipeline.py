@@ -42,6 +42,11 @@ def test_postprocess_command(run_dir, capsys):
                                   "element_1354_max_shear"}
     with h5py.File(run_dir / "postproc.h5") as f:
         assert f["modal_coordinates/dynamic"].shape[1] == 4
+    assert main(["figures", str(run_dir)]) == 0  # vehicle and post-processing figures
+    names = {p.name for p in (run_dir / "figures").glob("*.png")}
+    assert {"fig20a_rear_joint_reaction.png", "fig25_node_displacement.png",
+            "fig29_element_1354_max_shear.png", "ratio_map.png"} <= names
+    assert len(names) == 8 + 10
     assert main(["postprocess", str(run_dir)]) == 2  # nothing overwritten without --force
     assert "--force" in capsys.readouterr().err
     assert main(["postprocess", str(run_dir), "--force", "--link", "107"]) == 2

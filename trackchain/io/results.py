@@ -130,6 +130,25 @@ def write_postproc(path: str | Path, post, summary: dict) -> Path:
             f["picks/elements"] = np.array(list(post.picks.values()))
             f["picks/stress_dynamic"] = post.stress_dynamic
             f["picks/stress_static"] = post.stress_static
+            f["picks/node_displacement_dynamic"] = post.node_displacement_dynamic
+            f["picks/node_displacement_static"] = post.node_displacement_static
+            f["reactions/rear_force_link"] = post.rear_force_link
+            f["reactions/front_force_link"] = post.front_force_link
             f["elements/peak_von_mises_dynamic"] = post.peak_vm_dynamic
             f["elements/peak_von_mises_static"] = post.peak_vm_static
     return path
+
+
+def read_postproc(path: str | Path) -> dict:
+    """All datasets and attributes of a postproc file; refuses another format."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"postproc file {path} not found")
+    out: dict = {}
+    with h5py.File(path, "r") as f:
+        if f.attrs.get("format") != POSTPROC_FORMAT:
+            raise ValueError(f"{path}: not a {POSTPROC_FORMAT} file")
+        out["attrs"] = dict(f.attrs)
+        f.visititems(lambda n, o: out.__setitem__(n, o[()]) if isinstance(o, h5py.Dataset)
+                     else None)
+    return out

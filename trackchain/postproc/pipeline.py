@@ -45,6 +45,10 @@ class LinkPost:
     ne_force_residual: float
     ne_moment_residual: float
     peak_joint_force: float
+    node_displacement_dynamic: np.ndarray  # (n_t, 3) m, body frame, node pick
+    node_displacement_static: np.ndarray
+    rear_force_link: np.ndarray  # (n_t, 3) N, joint reaction at the rear pin, link frame
+    front_force_link: np.ndarray
 
 
 def postprocess_link(res: dict, link: int = 50, n_modes: int = 10, mesh: str = "paper"
@@ -100,9 +104,15 @@ def postprocess_link(res: dict, link: int = 50, n_modes: int = 10, mesh: str = "
     r_f, r_m = newton_euler_residual(res, rx)
     peak_f = float(max(np.abs(rx.rear_force).max(), np.abs(rx.front_force).max()))
     groups_full = {**groups, **{k: v for k, v in Q.items() if ":" in k}}
+    node = analysis.fe.mesh.picks["node_696_pin_longitudinal"]
+    phi_node = analysis.modes.shapes.reshape(-1, 3, n_modes)[node]  # (3, K)
+    At = np.swapaxes(A, -1, -2)
     return LinkPost(link, t, groups_full, P_dyn, P_sta, picks, s_dyn, s_sta, vm_dyn_all,
                     vm_sta_all, analysis.modes.frequencies_hz, zeta,
-                    float(np.abs(r_f[1:]).max()), float(np.abs(r_m[1:]).max()), peak_f)
+                    float(np.abs(r_f[1:]).max()), float(np.abs(r_m[1:]).max()), peak_f,
+                    P_dyn @ phi_node.T, P_sta @ phi_node.T,
+                    np.einsum("tij,tj->ti", At, rx.rear_force[:, li]),
+                    np.einsum("tij,tj->ti", At, rx.front_force[:, li]))
 
 
 def _peak_von_mises(P: np.ndarray, sm: np.ndarray, chunk: int = 256) -> np.ndarray:
