@@ -76,6 +76,29 @@ def figures_job(run_dir: str | Path, link: int = 50) -> list[Path]:
         pp = read_postproc(pp_file)
         mesh = build_link(load_params_from(res).link, "paper").mesh
         paths += postproc_figures(pp, run_dir / "figures", mesh.centroids())
+        paths += _snapshot_figures(run_dir, mesh, pp)
+    return paths
+
+
+def _snapshot_figures(run_dir: Path, mesh, pp: dict) -> list[Path]:
+    """Fig. 21 and 22 from the static snapshot VTU files."""
+    import json
+
+    from trackchain.io.vtu import read_cell_field
+    from trackchain.visuals.link import draw_element_field
+
+    snaps = json.loads(pp["attrs"]["summary_json"]).get("static_snapshots", {})
+    paths = []
+    for fig, kind in (("fig21", "sprocket"), ("fig22", "idler")):
+        if kind not in snaps:
+            continue
+        vm = read_cell_field(run_dir / snaps[kind]["vtu"], "von_mises")
+        title = (f"{fig.replace('fig', 'Fig. ')}: static von Mises, pin ends clamped, largest "
+                 f"{kind} force ({snaps[kind]['force_N'] / 1e3:.1f} kN, "
+                 f"t = {snaps[kind]['time_s']:.3f} s)")
+        paths.append(draw_element_field(
+            mesh, vm, run_dir / "figures" / f"{fig}_static_{kind}.png", title))
+    return paths
     return paths
 
 
@@ -103,6 +126,37 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
                              "(written by an older trackchain? run simulate again)")
     post = postprocess_link(res, link, n_modes)
     s = summary(post)
+    s["static_snapshots"] = static_snapshots(res, link, run_dir)
     write_postproc(targets[0], post, s)
     write_json(targets[1], s)
     return s
+
+
+def static_snapshots(res: dict, link: int, run_dir: Path) -> dict:
+    """Clamped FE snapshots at the instants of the largest sprocket and idler contact force on
+    ``link`` (the paper's t = 1.2 s and 2.4 s): VTU files and their peak von Mises."""
+    import numpy as np
+
+    from trackchain.fe_link.link import build_link
+    from trackchain.io.vtu import write_mesh_vtu
+    from trackchain.kinematics import rotation_from_ep
+    from trackchain.postproc.modal_forces import KIND_SETS
+    from trackchain.postproc.pipeline import load_params_from
+    from trackchain.postproc.static_fe import clamped_static_von_mises
+
+    fe = build_link(load_params_from(res).link, "paper")
+    kinds = [k.decode() for k in res["contact/kinds"]]
+    li = list(res["contact/link_number"]).index(link)
+    row = list(res["bodies/number"]).index(link)
+    out = {}
+    for kind in ("sprocket", "idler"):
+        k = kinds.index(kind)
+        F = res["contact/force_global"][:, k, li]
+        i = int(np.argmax(np.linalg.norm(F, axis=1)))
+        A = rotation_from_ep(res["bodies/euler_parameters"][i, row])
+        Fb, Mb = A.T @ F[i], A.T @ res["contact/moment_global"][i, k, li]
+        vm = clamped_static_von_mises(fe, KIND_SETS[kind], Fb, Mb)
+        write_mesh_vtu(run_dir / f"static_{kind}.vtu", fe.mesh, cell_fields={"von_mises": vm})
+        out[kind] = {"time_s": float(res["time"][i]), "force_N": float(np.linalg.norm(F[i])),
+                     "peak_von_mises_Pa": float(vm.max()), "vtu": f"static_{kind}.vtu"}
+    return out

@@ -46,7 +46,9 @@ def test_postprocess_command(run_dir, capsys):
     names = {p.name for p in (run_dir / "figures").glob("*.png")}
     assert {"fig20a_rear_joint_reaction.png", "fig25_node_displacement.png",
             "fig29_element_1354_max_shear.png", "ratio_map.png"} <= names
-    assert len(names) == 8 + 9
+    assert len(names) == 8 + 9 + len(s["static_snapshots"])
+    for snap in s["static_snapshots"].values():
+        assert (run_dir / snap["vtu"]).is_file()
     assert main(["postprocess", str(run_dir)]) == 2  # nothing overwritten without --force
     assert "--force" in capsys.readouterr().err
     assert main(["postprocess", str(run_dir), "--force", "--link", "107"]) == 2

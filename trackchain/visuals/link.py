@@ -79,6 +79,21 @@ def draw_modes(mesh: Mesh, shapes: np.ndarray, freqs_hz: np.ndarray, kinds: list
     return _save(fig, path)
 
 
+def draw_element_field(mesh: Mesh, values: np.ndarray, path: str | Path, title: str,
+                       label: str = "von Mises [MPa]", scale: float = 1e-6) -> Path:
+    """Fig. 21/22: an element field (ne,) on the mesh surface."""
+    faces, owner = boundary_faces(mesh.hexes)
+    v = values[owner] * scale
+    norm = plt.Normalize(0.0, max(v.max(), 1e-12))
+    cmap = plt.get_cmap("jet")
+    fig = plt.figure(figsize=(9, 5))
+    ax = _axes(fig, (1, 1, 1), mesh.nodes)
+    _draw(ax, mesh.nodes, faces, cmap(norm(v)), edge=0.05)
+    fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax, shrink=0.6, label=label)
+    ax.set_title(title, fontsize=10)
+    return _save(fig, path)
+
+
 def _save(fig, path: str | Path) -> Path:
     path = Path(path)
     with atomic_path(path) as tmp:
