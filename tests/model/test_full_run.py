@@ -63,9 +63,9 @@ def test_link_50_travels_the_loop(full):
     assert 1.0 < t[np.argmax(fs > 0)] < 1.4
 
 
-@pytest.mark.xfail(strict=True, reason="2026-12-14: the idler's impact on link 50 (67.5 kN "
-                   "at 2.76 s) exceeds its sprocket engagement (40.9 kN at 1.28 s); the paper "
-                   "finds the sprocket's the largest. Open in the vehicle issue.")
+@pytest.mark.xfail(strict=True, reason="2026-12-14: the idler's impacts on link 50 (84 kN at "
+                   "2.49 s) exceed its sprocket engagement (39 kN at 1.28 s); the paper finds "
+                   "the sprocket's the largest. Open in the vehicle issue.")
 def test_largest_contact_force_on_link_50_is_the_sprockets(full):
     r, res, _ = full
     d = res.data

@@ -59,3 +59,10 @@ def test_bench_vehicle_small(tmp_path):
     v = json.loads(out.read_text())["vehicle"]
     assert v["completed"] and v["wall_s"] > 0 and 0 < v["contact_share"] < 1
     assert len(v["step_halving"]["runs"]) == 2
+
+
+def test_bench_postproc_small(tmp_path):
+    out = tmp_path / "bench.json"
+    assert load("bench").main(["--meshes", "--postproc-steps", "50", "--out", str(out)]) == 0
+    pp = json.loads(out.read_text())["postproc"]
+    assert pp["duhamel_recursive_all_s"] > 0 and pp["speed_ratio_recursive_over_simpson"] > 0

@@ -118,8 +118,9 @@ def postprocess_link(res: dict, link: int = 50, n_modes: int = 10, mesh: str = "
 def _peak_von_mises(P: np.ndarray, sm: np.ndarray, chunk: int = 256) -> np.ndarray:
     """Peak over time of the von Mises stress of every element (ne,), Pa."""
     peak = np.zeros(sm.shape[1])
+    flat = sm.reshape(len(sm), -1)
     for i in range(0, len(P), chunk):
-        s = np.einsum("tk,kei->tei", P[i:i + chunk], sm)
+        s = (P[i:i + chunk] @ flat).reshape(-1, sm.shape[1], 6)
         peak = np.maximum(peak, von_mises(s).max(0))
     return peak
 
