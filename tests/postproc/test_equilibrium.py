@@ -42,3 +42,87 @@ def test_action_equals_reaction_between_neighbours(saved):
         np.testing.assert_allclose(front, -rear, atol=1e-9)
         np.testing.assert_allclose(rx.front_moment[:, s][:, :-1], -rx.rear_moment[:, s][:, 1:],
                                    atol=1e-9)
+
+
+def test_nodal_forces_of_a_rigid_link_are_self_equilibrated(saved):
+    """All nodal forces of link 50 (contact and joint wrenches spread on their node sets,
+    gravity, inertia and centrifugal with the consistent mass) sum to zero force and moment."""
+    from trackchain.fe_link.link import build_link
+    from trackchain.kinematics import rotation_from_ep
+    from trackchain.postproc.modal_forces import KIND_SETS, distribute_wrench
+
+    params = load_params()
+    fe = build_link(params.link, "coarse")
+    u = fe.mesh.nodes - fe.props.center_of_mass
+    rx = link_reactions(saved)
+    links = list(saved["contact/link_number"])
+    li, row = links.index(50), list(saved["bodies/number"]).index(50)
+    kinds = [k.decode() for k in saved["contact/kinds"]]
+    t = len(saved["time"]) - 1
+    A = rotation_from_ep(saved["bodies/euler_parameters"][t, row])
+    p = params.link.geometry.pitch
+    f = np.zeros_like(u)
+
+    def spread(set_name, F, M_com):  # global F, moment about the CoM -> nodal, body frame
+        idx = np.asarray(fe.mesh.node_sets[set_name])
+        c = u[idx].mean(0)
+        Fb, Mb = A.T @ F, A.T @ M_com
+        f[idx] += distribute_wrench(u[idx], Fb, Mb - np.cross(c, Fb))
+
+    for k, kind in enumerate(kinds):
+        spread(KIND_SETS[kind], saved["contact/force_global"][t, k, li],
+               saved["contact/moment_global"][t, k, li])
+    for end, x, F, M in (("rear_bore", -p / 2, rx.rear_force[t, li], rx.rear_moment[t, li]),
+                         ("front_bore", p / 2, rx.front_force[t, li], rx.front_moment[t, li])):
+        arm = A @ (np.array([x, 0, 0]) - fe.props.center_of_mass)
+        spread(end, F, M + np.cross(arm, F))
+    w = saved["bodies/angular_velocity_body"][t, row]
+    al = saved["bodies/angular_acceleration_body"][t, row]
+    b = A.T @ saved["bodies/acceleration"][t, row]
+    g = A.T @ np.array([0.0, -9.81, 0.0])
+    field = np.broadcast_to(g - b, u.shape) - np.cross(al, u) - np.cross(w, np.cross(w, u))
+    f += (fe.M @ field.ravel()).reshape(-1, 3)
+    scale = np.abs(rx.front_force[t, li]).max() + np.abs(rx.rear_force[t, li]).max()
+    assert scale > 100
+    assert np.abs(f.sum(0)).max() < 1e-6 * scale
+    assert np.abs(np.cross(u, f).sum(0)).max() < 1e-6 * scale * 0.2
+
+
+def test_chassis_carried_by_its_wheel_joints(saved):
+    """The chassis has only its 20 wheel joints on it: m a = sum of their forces + m g exactly,
+    and at rest those forces carry its weight."""
+    params = load_params()
+    joints = list(saved["joints/number"])
+    wheel = [joints.index(b) for b in range(3, 23)]
+    assert all(saved["joints/body0"][j] == 2 for j in wheel)  # the chassis is body 0
+    F = saved["joints/multipliers"][:, wheel, :3].sum(1)  # force on the chassis
+    m = params.chassis.mass
+    a = saved["bodies/acceleration"][:, list(saved["bodies/number"]).index(2)]
+    r = m * a - F - m * np.array([0, -9.81, 0])
+    assert np.abs(r[1:]).max() < 1e-6 * np.abs(F).max()
+    # the vertical load path: sum of the wheel-joint forces = weight + m a_y (settling)
+    np.testing.assert_allclose(F[1:, 1], m * 9.81 + m * a[1:, 1], rtol=1e-9)
+
+
+def test_reactions_equal_exudyns_reported_joint_forces(saved):
+    """F_c on a joint's first link (body 0), in the joint frame on that link, is Exudyn's
+    ForceLocal (its TorqueLocal is checked out of plane in test_reactions.py)."""
+    from trackchain.kinematics import rotation_from_ep
+    from trackchain.postproc.reactions import joint_loads
+
+    rows = {b: i for i, b in enumerate(saved["bodies/number"])}
+    A = rotation_from_ep(saved["bodies/euler_parameters"])
+    A0 = A[:, [rows[b] for b in saved["joints/body0"]]]
+    A1 = A[:, [rows[b] for b in saved["joints/body1"]]]
+    F0, M0 = joint_loads(saved["joints/multipliers"], A0, A1, saved["joints/H0"][None],
+                         saved["joints/H1"][None])
+    B0 = A0 @ saved["joints/H0"][None]  # joint frame on body 0, global
+    f_local = np.einsum("tjik,tji->tjk", B0, F0)
+    scale = np.abs(saved["joints/force_local"]).max()
+    np.testing.assert_allclose(f_local, saved["joints/force_local"], atol=1e-9 * scale)
+    # and the link reactions are these forces: joint k acts on link k's front pin
+    rx = link_reactions(saved)
+    joints = list(saved["joints/number"])
+    for li, k in enumerate(rx.links):
+        if k in joints:
+            np.testing.assert_allclose(rx.front_force[:, li], F0[:, joints.index(k)])

@@ -90,6 +90,13 @@ def test_conversion_matches_exudyns_constraint_jacobian():
     Q0 = np.concatenate(generalized_constraint_forces(F0, M0, e0, u0))
     Q1 = np.concatenate(generalized_constraint_forces(-F0, -M0, e1, u1))
     np.testing.assert_allclose(np.concatenate([Q0, Q1]), -RF, atol=1e-8 * np.abs(RF).max())
+    # Exudyn's reported ForceLocal is the force on body 0 in its joint frame; its TorqueLocal
+    # holds the two raw orientation multipliers (not a moment vector): M0 above is the moment
+    B0 = A0 @ H0
+    fl = np.array(mbs.GetObjectOutput(j, exu.OutputVariableType.ForceLocal))
+    tl = np.array(mbs.GetObjectOutput(j, exu.OutputVariableType.TorqueLocal))
+    np.testing.assert_allclose(B0.T @ F0, fl, atol=1e-9 * np.abs(fl).max())
+    np.testing.assert_allclose(tl, [lam[3], lam[4], 0.0], atol=1e-9 * np.abs(lam).max())
 
 
 def test_postproc_does_not_import_exudyn():

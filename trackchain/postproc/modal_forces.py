@@ -5,7 +5,10 @@ in the body frame (origin at the centre of mass):
 
 - contact and joint loads: each resultant (force F, moment M about the node set's centroid)
   is spread over its node set as f_n = F / N + (J^-1 M') x r_n (the least-squares rigid
-  distribution, RBE3-like; J = sum |r_n|^2 I - r_n r_n^T), which keeps F and M exactly;
+  distribution, RBE3-like; J = sum |r_n|^2 I - r_n r_n^T), which keeps F and M exactly. For
+  the joints this is Eq. 55-57: (Q_c)_f = S_c^T F + S_rc^T M with S_c, S_rc the least-squares
+  rigid motion (translation, rotation) of the pin-bore node set, whose transpose is exactly
+  this distribution;
 - gravity m_n A^T g, rigid-body inertia -m_n (A^T R'' + alpha x u_n) (Eq. 28) and
   centrifugal -m_n w x (w x u_n) (Eq. 35) with the consistent mass matrix: the first two are
   rigid-body fields, M-orthogonal to free-free elastic modes, so they vanish to round-off;
