@@ -14,6 +14,7 @@ from trackchain.postproc.reactions import (
     generalized_constraint_forces,
     joint_loads,
     reaction_from_generalized,
+    revolute_jacobian,
 )
 
 
@@ -90,6 +91,10 @@ def test_conversion_matches_exudyns_constraint_jacobian():
     Q0 = np.concatenate(generalized_constraint_forces(F0, M0, e0, u0))
     Q1 = np.concatenate(generalized_constraint_forces(-F0, -M0, e1, u1))
     np.testing.assert_allclose(np.concatenate([Q0, Q1]), -RF, atol=1e-8 * np.abs(RF).max())
+    # the paper's route: Eq. 42 Jacobian with i = Exudyn's body 1, j = its body 0
+    Ci, Cj = revolute_jacobian(e1, e0, u1, u0, H0[:, 2], H1[:, 0], H1[:, 1])
+    np.testing.assert_allclose(np.concatenate([-Cj.T @ lam, -Ci.T @ lam]), -RF,
+                               atol=1e-8 * np.abs(RF).max())
     # Exudyn's reported ForceLocal is the force on body 0 in its joint frame; its TorqueLocal
     # holds the two raw orientation multipliers (not a moment vector): M0 above is the moment
     B0 = A0 @ H0

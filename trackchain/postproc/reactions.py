@@ -56,3 +56,31 @@ def reaction_from_generalized(Q_R: np.ndarray, Q_theta: np.ndarray, ep: np.ndarr
     body = np.einsum("...ij,...j->...i", BG, Q_theta) - np.einsum(
         "...ij,...j->...i", skew(u) @ At, Q_R)
     return Q_R.copy(), np.einsum("...ij,...j->...i", A, body)
+
+
+def revolute_jacobian(ep_i: np.ndarray, ep_j: np.ndarray, u_i: np.ndarray, u_j: np.ndarray,
+                      v_j: np.ndarray, v1_i: np.ndarray, v2_i: np.ndarray
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Rigid revolute-joint Jacobian (Eq. 42, MODEL.md section 5): C_q^i, C_q^j (5, 7) for
+    C = [r_P^i - r_P^j; v1^i . v^j; v2^i . v^j], coordinates [R, theta] of each body.
+
+    u_i, u_j: joint point in each body frame; v_j: pin axis on body j; v1_i, v2_i: two axes
+    on body i normal to it (all body-frame vectors). Exudyn's RevoluteZ is this constraint
+    with i = its body 1 and j = its body 0, so its multipliers are lambda of Eq. 37 as they
+    are; Q_c = -C_q^T lambda.
+    """
+    Ai, Aj = rotation_from_ep(ep_i), rotation_from_ep(ep_j)
+    Gi, Gj = G_bar(ep_i), G_bar(ep_j)
+    vj = Aj @ v_j
+    v1, v2 = Ai @ v1_i, Ai @ v2_i
+    Ci = np.zeros((5, 7))
+    Cj = np.zeros((5, 7))
+    Ci[:3, :3] = np.eye(3)
+    Ci[:3, 3:] = -Ai @ skew(u_i) @ Gi
+    Ci[3, 3:] = -vj @ Ai @ skew(v1_i) @ Gi
+    Ci[4, 3:] = -vj @ Ai @ skew(v2_i) @ Gi
+    Cj[:3, :3] = -np.eye(3)
+    Cj[:3, 3:] = Aj @ skew(u_j) @ Gj
+    Cj[3, 3:] = -v1 @ Aj @ skew(v_j) @ Gj
+    Cj[4, 3:] = -v2 @ Aj @ skew(v_j) @ Gj
+    return Ci, Cj
