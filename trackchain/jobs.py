@@ -124,7 +124,7 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
     if missing:
         raise ParameterError(f"{run_dir / 'results.h5'}: missing dataset {missing[0]} "
                              "(written by an older trackchain? run simulate again)")
-    post = postprocess_link(res, link, n_modes)
+    post = postprocess_link(res, link, n_modes, all_links=True)
     s = summary(post)
     s["static_snapshots"] = static_snapshots(res, link, run_dir)
     write_postproc(targets[0], post, s)

@@ -42,6 +42,13 @@ def test_postprocess_command(run_dir, capsys):
                                   "element_1354_max_shear"}
     with h5py.File(run_dir / "postproc.h5") as f:
         assert f["modal_coordinates/dynamic"].shape[1] == 4
+        n_t = f["time"].shape[0]
+        assert f["all_links/P_dynamic"].shape == (n_t, 84, 4)  # every link
+        assert f["all_links/modal_forces/contact"].shape == (n_t, 84, 4)
+        li = list(f["all_links/links"][()]).index(50)
+        np.testing.assert_allclose(f["all_links/P_dynamic"][:, li],
+                                   f["modal_coordinates/dynamic"][()], rtol=1e-12, atol=1e-18)
+    assert s["all_links_peak_modal_ratio"]["max"] > 0
     assert main(["figures", str(run_dir)]) == 0  # vehicle and post-processing figures
     names = {p.name for p in (run_dir / "figures").glob("*.png")}
     assert {"fig20a_rear_joint_reaction.png", "fig25_node_displacement.png",

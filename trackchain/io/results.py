@@ -134,6 +134,14 @@ def write_postproc(path: str | Path, post, summary: dict) -> Path:
             f["picks/node_displacement_static"] = post.node_displacement_static
             f["reactions/rear_force_link"] = post.rear_force_link
             f["reactions/front_force_link"] = post.front_force_link
+            if post.all_links is not None:
+                f["all_links/links"] = post.all_links["links"]
+                for name, q in post.all_links["groups"].items():
+                    f.create_dataset(f"all_links/modal_forces/{name}", data=q,
+                                     compression="gzip", compression_opts=1)
+                for name in ("P_dynamic", "P_static"):
+                    f.create_dataset(f"all_links/{name}", data=post.all_links[name],
+                                     compression="gzip", compression_opts=1)
             f["elements/peak_von_mises_dynamic"] = post.peak_vm_dynamic
             f["elements/peak_von_mises_static"] = post.peak_vm_static
     return path

@@ -58,7 +58,13 @@ class ModalLink:
 
     def set_projector(self, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(T_F, T_M, centroid): Q = T_F F + T_M M for a wrench (F, M about the centroid)
-        spread on node set ``name``; T_F, T_M (K, 3)."""
+        spread on node set ``name``; T_F, T_M (K, 3). Cached per set."""
+        cache = self.__dict__.setdefault("_projectors", {})
+        if name not in cache:
+            cache[name] = self._set_projector(name)
+        return cache[name]
+
+    def _set_projector(self, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         idx = np.asarray(self.node_sets[name])
         pts = self.nodes[idx]
         c = pts.mean(0)

@@ -49,28 +49,17 @@ class LinkPost:
     node_displacement_static: np.ndarray
     rear_force_link: np.ndarray  # (n_t, 3) N, joint reaction at the rear pin, link frame
     front_force_link: np.ndarray
+    all_links: dict | None = None  # groups (n_t, n_links, K), P_dynamic, P_static
 
 
-def postprocess_link(res: dict, link: int = 50, n_modes: int = 10, mesh: str = "paper"
-                     ) -> LinkPost:
-    """Post-process ``link`` of the run in ``res`` (``read_results`` output)."""
+def link_modal_forces(res: dict, ml: ModalLink, rx, li: int, com: np.ndarray, pitch: float
+                      ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], np.ndarray]:
+    """Modal forces (n_t, K) of link index ``li``: (groups, single origins, rotation A)."""
     links = list(res["contact/link_number"])
-    if link not in links:
-        raise ParameterError(f"link = {link}: must be a link number in "
-                             f"[{min(links)}, {max(links)}]")
-    if not (1 <= n_modes <= 10):
-        raise ParameterError(f"modes = {n_modes}: must lie in [1, 10] (Table II damping)")
-    params = load_params_from(res)
-    analysis = analyse_link(params.link, mesh, n_modes)
-    ml = ModalLink.from_fe(analysis.fe, analysis.modes)
-    li = links.index(link)
+    link = links[li]
     row = list(res["bodies/number"]).index(link)
-    t = res["time"]
     A = rotation_from_ep(res["bodies/euler_parameters"][:, row])
     kinds = [k.decode() if isinstance(k, bytes) else k for k in res["contact/kinds"]]
-    rx = link_reactions(res)
-    com = analysis.fe.props.center_of_mass
-    pitch = params.link.geometry.pitch
     arm = {"rear": np.einsum("tij,j->ti", A, np.array([-pitch / 2, 0, 0]) - com),
            "front": np.einsum("tij,j->ti", A, np.array([pitch / 2, 0, 0]) - com)}
     wrenches = {}
@@ -87,6 +76,47 @@ def postprocess_link(res: dict, link: int = 50, n_modes: int = 10, mesh: str = "
               "joints": Q["joint:rear"] + Q["joint:front"],
               "gravity": Q["gravity"], "inertia": Q["inertia"],
               "centrifugal": Q["centrifugal"]}
+    return groups, {k: v for k, v in Q.items() if ":" in k}, A
+
+
+def all_links_modal(res: dict, ml: ModalLink, rx, com, pitch, omega, zeta
+                    ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
+    """Modal forces by group (n_t, n_links, K) and dynamic / static modal coordinates of
+    every link."""
+    n_links = len(res["contact/link_number"])
+    dt = float(res["time"][1] - res["time"][0])
+    groups = None
+    for li in range(n_links):
+        g, _, _ = link_modal_forces(res, ml, rx, li, com, pitch)
+        if groups is None:
+            groups = {k: np.zeros((len(v), n_links, v.shape[1])) for k, v in g.items()}
+        for k, v in g.items():
+            groups[k][:, li] = v
+    total = sum(groups.values())
+    P_dyn, _ = duhamel_recursive(dt, total, omega, zeta)
+    P_sta = sum(groups[g] for g in STATIC_ORIGINS) / omega**2
+    return groups, P_dyn, P_sta
+
+
+def postprocess_link(res: dict, link: int = 50, n_modes: int = 10, mesh: str = "paper",
+                     all_links: bool = False) -> LinkPost:
+    """Post-process ``link`` of the run in ``res`` (``read_results`` output); with
+    ``all_links`` also the modal forces and coordinates of every link."""
+    links = list(res["contact/link_number"])
+    if link not in links:
+        raise ParameterError(f"link = {link}: must be a link number in "
+                             f"[{min(links)}, {max(links)}]")
+    if not (1 <= n_modes <= 10):
+        raise ParameterError(f"modes = {n_modes}: must lie in [1, 10] (Table II damping)")
+    params = load_params_from(res)
+    analysis = analyse_link(params.link, mesh, n_modes)
+    ml = ModalLink.from_fe(analysis.fe, analysis.modes)
+    li = links.index(link)
+    t = res["time"]
+    rx = link_reactions(res)
+    com = analysis.fe.props.center_of_mass
+    groups, singles, A = link_modal_forces(res, ml, rx, li, com, params.link.geometry.pitch)
+    Q = singles
     table2 = paper_reference()["table2_experimental_modal_analysis"]
     zeta = np.array(table2["damping_ratio_percent"][:n_modes]) / 100
     w = analysis.modes.omega
@@ -103,7 +133,13 @@ def postprocess_link(res: dict, link: int = 50, n_modes: int = 10, mesh: str = "
     vm_sta_all = _peak_von_mises(P_sta, sm)
     r_f, r_m = newton_euler_residual(res, rx)
     peak_f = float(max(np.abs(rx.rear_force).max(), np.abs(rx.front_force).max()))
-    groups_full = {**groups, **{k: v for k, v in Q.items() if ":" in k}}
+    groups_full = {**groups, **Q}
+    every = None
+    if all_links:
+        g_all, Pd_all, Ps_all = all_links_modal(res, ml, rx, com, params.link.geometry.pitch,
+                                                w, zeta)
+        every = {"groups": g_all, "P_dynamic": Pd_all, "P_static": Ps_all,
+                 "links": np.asarray(links)}
     node = analysis.fe.mesh.picks["node_696_pin_longitudinal"]
     phi_node = analysis.modes.shapes.reshape(-1, 3, n_modes)[node]  # (3, K)
     At = np.swapaxes(A, -1, -2)
@@ -112,7 +148,7 @@ def postprocess_link(res: dict, link: int = 50, n_modes: int = 10, mesh: str = "
                     float(np.abs(r_f[1:]).max()), float(np.abs(r_m[1:]).max()), peak_f,
                     P_dyn @ phi_node.T, P_sta @ phi_node.T,
                     np.einsum("tij,tj->ti", At, rx.rear_force[:, li]),
-                    np.einsum("tij,tj->ti", At, rx.front_force[:, li]))
+                    np.einsum("tij,tj->ti", At, rx.front_force[:, li]), every)
 
 
 def _peak_von_mises(P: np.ndarray, sm: np.ndarray, chunk: int = 256) -> np.ndarray:
@@ -148,6 +184,13 @@ def summary(post: LinkPost) -> dict:
            for g in ("contact", "joints", "gravity", "inertia", "centrifugal")}
     tot = sum(rms.values()) or 1.0
     out["modal_force_share"] = {g: v / tot for g, v in rms.items()}
+    if post.all_links is not None:
+        Pd, Ps = post.all_links["P_dynamic"], post.all_links["P_static"]
+        r = np.abs(Pd).max(0) / np.maximum(np.abs(Ps).max(0), 1e-300)  # (n_links, K)
+        out["all_links_peak_modal_ratio"] = {
+            "median": float(np.median(r)), "max": float(r.max()),
+            "link_of_max": int(post.all_links["links"][np.unravel_index(r.argmax(),
+                                                                         r.shape)[0]])}
     ratio = post.peak_vm_dynamic / np.maximum(post.peak_vm_static, 1e-300)
     out["peak_ratio_over_elements"] = {"min": float(ratio.min()), "median": float(
         np.median(ratio)), "max": float(ratio.max())}
