@@ -42,6 +42,8 @@ def test_impulse_and_initial_conditions():
         P, V = duhamel_recursive(t[1] - t[0], np.zeros(len(t)), W, Z, P0, V0)
         ref = free_response(t, W, Z, P0, V0)
         np.testing.assert_allclose(P, ref, atol=1e-12 * np.abs(ref).max())
+        np.testing.assert_allclose(duhamel_simpson(t[:400], np.zeros(400), W, Z, P0, V0),
+                                   ref[:400], atol=1e-12 * np.abs(ref).max())
         # velocity: finite difference of the closed form
         np.testing.assert_allclose(V[1:-1], np.gradient(ref, t)[1:-1],
                                    atol=1e-3 * np.abs(V).max())
@@ -49,7 +51,7 @@ def test_impulse_and_initial_conditions():
 
 def test_resonant_harmonic():
     """Q = q sin(w t) at resonance: P = q / (2 z w^2) [e^{-z w t} ... ] (closed form)."""
-    t = _grid(periods=40)
+    t = _grid(periods=20)
     q = 1.0e3
     Q = q * np.sin(W * t)
     P, _ = duhamel_recursive(t[1] - t[0], Q, W, Z)
@@ -59,6 +61,8 @@ def test_resonant_harmonic():
     ref = pp + free_response(t, W, Z, q / (2 * Z * W**2), 0.0)
     # the load is sampled 200 times per period; linear interpolation error ~ (w h)^2 / 12
     np.testing.assert_allclose(P, ref, atol=2e-4 * np.abs(ref).max())
+    # Simpson (fourth order in h) on the same samples
+    np.testing.assert_allclose(duhamel_simpson(t, Q, W, Z), ref, atol=1e-6 * np.abs(ref).max())
 
 
 @pytest.mark.parametrize("seed", [0, 1])

@@ -174,12 +174,15 @@ def summary(post: LinkPost) -> dict:
            "newton_euler_moment_residual_Nm": post.ne_moment_residual,
            "peak_joint_force_N": post.peak_joint_force, "elements": {}}
     for j, name in enumerate(post.picks):
-        measure = max_shear if "shear" in name else von_mises
+        measure = max_shear if "shear" in name else von_mises  # the paper's measure
         dyn = float(measure(post.stress_dynamic[:, j]).max())
         sta = float(measure(post.stress_static[:, j]).max())
+        vm_d = float(von_mises(post.stress_dynamic[:, j]).max())
+        vm_s = float(von_mises(post.stress_static[:, j]).max())
         out["elements"][name] = {"measure": measure.__name__, "peak_dynamic_Pa": dyn,
                                  "peak_static_Pa": sta, "ratio_dynamic_static": dyn / sta
-                                 if sta > 0 else None}
+                                 if sta > 0 else None, "peak_von_mises_dynamic_Pa": vm_d,
+                                 "peak_von_mises_static_Pa": vm_s}
     rms = {g: float(np.sqrt(np.mean(post.modal_forces[g] ** 2)))
            for g in ("contact", "joints", "gravity", "inertia", "centrifugal")}
     tot = sum(rms.values()) or 1.0
