@@ -1,7 +1,8 @@
-"""The paper's straight forward motion: simulate, then draw Fig. 6-10 and 15-17 for link 50.
+"""The paper's straight forward motion: simulate, post-process link 50, draw the figures
+(Fig. 6-10, 15-17 of the run; Fig. 20-29 and the dynamic/static ratio map of link 50).
 
-Same library calls as `trackchain simulate` followed by `trackchain figures`; the options
-mirror `trackchain simulate`.
+Same library calls as `trackchain simulate`, `trackchain postprocess` and
+`trackchain figures`; the options mirror `trackchain simulate`.
 """
 
 from __future__ import annotations
@@ -11,7 +12,13 @@ import json
 import sys
 from collections.abc import Sequence
 
-from trackchain.jobs import checked_params, default_out, figures_job, simulate_job
+from trackchain.jobs import (
+    checked_params,
+    default_out,
+    figures_job,
+    postprocess_job,
+    simulate_job,
+)
 from trackchain.params import ParameterError, load_params
 
 
@@ -25,6 +32,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--out", default=None, help="output directory")
     ap.add_argument("--link", type=int, default=50, help="link for the figures")
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--no-postprocess", action="store_true", help="skip the post-processing")
     args = ap.parse_args(argv)
     try:
         params = checked_params(load_params(args.config), args.t_end, args.dt, args.links)
@@ -33,9 +41,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     out = args.out or default_out("forward_motion")
     summary = simulate_job(params, out, progress=not args.no_progress)
+    if summary["completed"] and not args.no_postprocess:
+        post = postprocess_job(out, args.link, force=True)
+        summary["postprocess"] = post["elements"]
     paths = figures_job(out, args.link)
     print(json.dumps(summary, indent=2))
-    print(f"written: {out}/results.h5, summary.json and {len(paths)} figures")
+    print(f"written: {out}/results.h5, summary.json, postproc files and {len(paths)} figures")
     return 0 if summary["completed"] else 1
 
 

@@ -49,7 +49,8 @@ def test_forward_motion_small(tmp_path):
                                         "--no-progress"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["completed"] and summary["steps"] == 40
-    assert len(list((out / "figures").glob("fig*.png"))) == 8
+    assert (out / "postproc_summary.json").is_file()
+    assert len(list((out / "figures").glob("fig*.png"))) >= 8 + 8
 
 
 def test_bench_vehicle_small(tmp_path):
