@@ -85,24 +85,24 @@ def write_results(path: str | Path, data: dict[str, np.ndarray], *, params, body
     return path
 
 
-def read_results(path: str | Path) -> dict:
-    """All datasets and attributes of a results file; refuses another format or version."""
+def _read(path: str | Path, fmt: str, what: str) -> dict:
+    """All datasets and attributes of an HDF5 file of format ``fmt`` and our ``VERSION``."""
     path = Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"results file {path} not found")
+        raise FileNotFoundError(f"{what} file {path} not found")
     out: dict = {}
     with h5py.File(path, "r") as f:
-        if f.attrs.get("format") != FORMAT or int(f.attrs.get("version", -1)) != VERSION:
-            raise ValueError(f"{path}: not a {FORMAT} file of version {VERSION}")
+        if f.attrs.get("format") != fmt or int(f.attrs.get("version", -1)) != VERSION:
+            raise ValueError(f"{path}: not a {fmt} file of version {VERSION}")
         out["attrs"] = dict(f.attrs)
-
-        def visit(name, obj):
-            if isinstance(obj, h5py.Dataset):
-                out[name] = obj[()]
-
-        f.visititems(visit)
+        f.visititems(lambda n, o: out.__setitem__(n, o[()]) if isinstance(o, h5py.Dataset)
+                     else None)
     return out
 
+
+def read_results(path: str | Path) -> dict:
+    """All datasets and attributes of a results file; refuses another format or version."""
+    return _read(path, FORMAT, "results")
 
 POSTPROC_FORMAT = "trackchain-postproc"
 
@@ -148,15 +148,5 @@ def write_postproc(path: str | Path, post, summary: dict) -> Path:
 
 
 def read_postproc(path: str | Path) -> dict:
-    """All datasets and attributes of a postproc file; refuses another format."""
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"postproc file {path} not found")
-    out: dict = {}
-    with h5py.File(path, "r") as f:
-        if f.attrs.get("format") != POSTPROC_FORMAT:
-            raise ValueError(f"{path}: not a {POSTPROC_FORMAT} file")
-        out["attrs"] = dict(f.attrs)
-        f.visititems(lambda n, o: out.__setitem__(n, o[()]) if isinstance(o, h5py.Dataset)
-                     else None)
-    return out
+    """All datasets and attributes of a postproc file; refuses another format or version."""
+    return _read(path, POSTPROC_FORMAT, "postproc")
