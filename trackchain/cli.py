@@ -152,12 +152,7 @@ def _add_figures(sub) -> None:
 def cmd_figures(args: argparse.Namespace) -> int:
     from trackchain.jobs import figures_job
 
-    try:
-        paths = figures_job(args.dir, args.link)
-    except (FileNotFoundError, ValueError) as exc:
-        if isinstance(exc, ParameterError):
-            raise
-        raise ParameterError(str(exc)) from exc
+    paths = figures_job(args.dir, args.link)
     print("\n".join(str(p) for p in paths))
     return 0
 

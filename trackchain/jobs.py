@@ -56,15 +56,24 @@ def simulate_job(params: Params, out_dir: str | Path, progress: bool = True) -> 
     return summary
 
 
+def _read_run(run_dir: Path, link: int) -> dict:
+    """The results of a run directory; a bad link number or an unreadable file is bad input."""
+    from trackchain.io.results import read_results
+
+    if not (23 <= link <= 106):
+        raise ParameterError(f"link = {link}: must be a link number in [23, 106]")
+    try:
+        return read_results(run_dir / "results.h5")
+    except (FileNotFoundError, ValueError) as exc:
+        raise ParameterError(str(exc)) from exc
+
+
 def figures_job(run_dir: str | Path, link: int = 50) -> list[Path]:
     """The paper's vehicle figures from ``run_dir/results.h5`` into ``run_dir/figures``."""
-    from trackchain.io.results import read_results
     from trackchain.visuals.vehicle import vehicle_figures
 
     run_dir = Path(run_dir)
-    if not (23 <= link <= 106):
-        raise ParameterError(f"link = {link}: must be a link number in [23, 106]")
-    res = read_results(run_dir / "results.h5")
+    res = _read_run(run_dir, link)
     paths = vehicle_figures(res, run_dir / "figures", link)
     pp_file = run_dir / "postproc.h5"
     if pp_file.is_file():
@@ -105,7 +114,7 @@ def _snapshot_figures(run_dir: Path, mesh, pp: dict) -> list[Path]:
 def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
                     force: bool = False) -> dict:
     """``postproc.h5`` and ``postproc_summary.json`` in ``run_dir`` from its results.h5."""
-    from trackchain.io.results import read_results, write_postproc
+    from trackchain.io.results import write_postproc
     from trackchain.postproc.pipeline import postprocess_link, summary
 
     run_dir = Path(run_dir)
@@ -113,12 +122,7 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
     if not force and any(p.exists() for p in targets):
         raise ParameterError(f"{targets[0].parent}: postproc files exist; pass --force to "
                              "overwrite them")
-    if not (23 <= link <= 106):
-        raise ParameterError(f"link = {link}: must be a link number in [23, 106]")
-    try:
-        res = read_results(run_dir / "results.h5")
-    except (FileNotFoundError, ValueError) as exc:
-        raise ParameterError(str(exc)) from exc
+    res = _read_run(run_dir, link)
     missing = [k for k in ("joints/multipliers", "joints/body0", "contact/moment_global",
                            "bodies/angular_acceleration_body") if k not in res]
     if missing:

@@ -21,8 +21,7 @@ def runner():
 
 
 def _split(r, s):
-    sub = lambda rows: BodyStates(s.R[rows], s.A[rows], s.v[rows], s.w[rows])  # noqa: E731
-    return sub(r.rows_links), sub(r.rows_wheels)
+    return s.take(r.rows_links), s.take(r.rows_wheels)
 
 
 def _evaluate(r, s):

@@ -50,6 +50,15 @@ JOINT_DATA = {  # static joint description (from the built system), order joints
 }
 
 
+def _stamp(f, fmt: str) -> None:
+    """Format, version and producing trackchain version on an open HDF5 file."""
+    import trackchain
+
+    f.attrs["format"] = fmt
+    f.attrs["version"] = VERSION
+    f.attrs["trackchain_version"] = trackchain.__version__
+
+
 def write_results(path: str | Path, data: dict[str, np.ndarray], *, params, body_numbers,
                   joint_numbers, link_numbers, kinds, attrs: dict,
                   joint_data: dict[str, np.ndarray] | None = None) -> Path:
@@ -57,13 +66,9 @@ def write_results(path: str | Path, data: dict[str, np.ndarray], *, params, body
     path = Path(path)
     import exudyn
 
-    import trackchain
-
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as f:
-            f.attrs["format"] = FORMAT
-            f.attrs["version"] = VERSION
-            f.attrs["trackchain_version"] = trackchain.__version__
+            _stamp(f, FORMAT)
             f.attrs["exudyn_version"] = exudyn.__version__
             f.attrs["params_json"] = json.dumps(dataclasses.asdict(params))
             for k, v in attrs.items():
@@ -110,13 +115,9 @@ POSTPROC_FORMAT = "trackchain-postproc"
 def write_postproc(path: str | Path, post, summary: dict) -> Path:
     """Write a :class:`trackchain.postproc.pipeline.LinkPost` to HDF5, atomically."""
     path = Path(path)
-    import trackchain
-
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as f:
-            f.attrs["format"] = POSTPROC_FORMAT
-            f.attrs["version"] = VERSION
-            f.attrs["trackchain_version"] = trackchain.__version__
+            _stamp(f, POSTPROC_FORMAT)
             f.attrs["link"] = post.link
             f.attrs["summary_json"] = json.dumps(summary)
             f["time"] = post.time

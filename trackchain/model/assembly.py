@@ -220,20 +220,21 @@ def system_counts(veh: Vehicle) -> dict:
     """Counts read from the built Exudyn system (INTERFACE.md ``trackchain info``)."""
     mbs = veh.mbs
     n_objects = mbs.systemData.NumberOfObjects()
-    revolute, ground, cut = 0, 0, 0
+    revolute, ground, cut, rigid = 0, 0, 0, 0
     joint_eq = 0
     cut_objs = {int(o) for objs in veh.cut_joints.values() for o in objs}
     for i in range(n_objects):
         t = mbs.GetObject(i)["objectType"]
-        if t == "JointRevoluteZ":
+        if t == "RigidBody":
+            rigid += 1
+        elif t == "JointRevoluteZ":
             revolute += 1
             joint_eq += len(mbs.systemData.GetObjectLTGAE(i))
         elif t == "Ground":
             ground += 1
         elif i in cut_objs:
             cut += 1
-    n_bodies = sum(1 for i in range(n_objects)
-                   if mbs.GetObject(i)["objectType"] in ("RigidBody", "Ground"))
+    n_bodies = rigid + ground
     ode2 = len(mbs.systemData.GetODE2Coordinates())
     n_ep = sum(1 for i in range(mbs.systemData.NumberOfNodes())
                if mbs.GetNode(i)["nodeType"] == "RigidBodyEP")

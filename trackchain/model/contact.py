@@ -32,6 +32,10 @@ class BodyStates:
     v: np.ndarray
     w: np.ndarray
 
+    def take(self, rows) -> BodyStates:
+        """The states of the bodies ``rows`` (index array)."""
+        return BodyStates(self.R[rows], self.A[rows], self.v[rows], self.w[rows])
+
 
 @dataclass(frozen=True)
 class ContactForces:

@@ -30,10 +30,6 @@ from trackchain.params import Params
 __all__ = ["G_bar", "rotation_from_ep", "run", "Runner", "summarise", "joint_residual"]
 
 
-class SimulationError(RuntimeError):
-    """The integration failed (Newton did not converge, or the state is not finite)."""
-
-
 @dataclass
 class Recorder:
     """Output-step records (lists of arrays), turned into the results file."""
@@ -133,11 +129,10 @@ class Runner:
         w = np.einsum("nij,nj->ni", A, w_body)
         return BodyStates(R, A, v, w)
 
-    def apply_contact(self, predict: float):
+    def apply_contact(self, s: BodyStates):
+        """Evaluate the contact forces for the (predicted) states ``s`` and set the loads."""
         t0 = time.perf_counter()
-        s = self.body_states(predict)
-        sub = lambda rows: BodyStates(s.R[rows], s.A[rows], s.v[rows], s.w[rows])  # noqa: E731
-        cf = self.contact.evaluate(sub(self.rows_links), sub(self.rows_wheels))
+        cf = self.contact.evaluate(s.take(self.rows_links), s.take(self.rows_wheels))
         forces = np.concatenate([cf.link_force, cf.wheel_force])
         torques = np.concatenate([cf.link_torque, cf.wheel_torque])
         for (fl, tl), f, m in zip(self.loads, forces.tolist(), torques.tolist()):
@@ -207,8 +202,10 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
 
     def pre_step(mbs_, t):
         k = state["step"]
-        R, ep, v, ept = r.states()
-        if not (np.all(np.isfinite(R)) and np.all(np.isfinite(v))):
+        t0 = time.perf_counter()
+        s = r.body_states(h)  # predicted to the step's end; finite iff the state is
+        r.contact_s += time.perf_counter() - t0  # state read counted with the contact work
+        if not (np.all(np.isfinite(s.R)) and np.all(np.isfinite(s.v))):
             state["fail"] = (f"state not finite at t = {t:.5f} s (step {k}); likely cause: "
                              "contact penetration too deep for the step size (reduce dt)")
             return False
@@ -216,7 +213,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
             # the state at t was reached under the loads of the step just ended: record those
             r.record(rec, t, r.applied)
         set_drive(r.veh, t + h)  # the constraint holds at the end of the step
-        r.applied = r.apply_contact(h)
+        r.applied = r.apply_contact(s)
         state["step"] = k + 1
         if bar is not None and k % 200 == 0:
             bar.update(min(200, steps - bar.n))

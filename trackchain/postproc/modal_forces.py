@@ -82,6 +82,23 @@ class ModalLink:
         """Phi^T M times a displacement-like field (3n,) or (3n, m): (K,) or (K, m)."""
         return self.W @ field
 
+    def rigid_projections(self) -> tuple[np.ndarray, ...]:
+        """(P_T, P_R, Pu, Pab), cached: Phi^T M of the uniform translations (K, 3), of the
+        rotation fields e_i x u (K, 3), of u (K,) and of the fields u_a e_b (K, 3, 3)."""
+        cache = self.__dict__.setdefault("_projectors", {})
+        if "_rigid" not in cache:
+            u = self.nodes
+            n = len(u)
+            ones = np.zeros((3 * n, 3))
+            for i in range(3):
+                ones[i::3, i] = 1.0
+            rot = np.stack([np.cross(np.eye(3)[i], u).ravel() for i in range(3)], 1)
+            Pab = np.stack([self.field_projection((u[:, a:a + 1] * np.eye(3)[b]).ravel())
+                            for a in range(3) for b in range(3)], 1).reshape(-1, 3, 3)
+            cache["_rigid"] = (self.field_projection(ones), self.field_projection(rot),
+                               self.field_projection(u.ravel()), Pab)
+        return cache["_rigid"]
+
 
 GRAVITY = np.array([0.0, -9.81, 0.0])
 
@@ -96,18 +113,8 @@ def modal_forces(link: ModalLink, A: np.ndarray, acc: np.ndarray, w_body: np.nda
     given as {origin: (set, F, M)}. Gravity is ``GRAVITY``.
     """
     At = np.swapaxes(A, -1, -2)
-    u = link.nodes
-    n = len(u)
-    ones = np.zeros((3 * n, 3))
-    for i in range(3):
-        ones[i::3, i] = 1.0
-    rot = np.stack([np.cross(np.eye(3)[i], u).ravel() for i in range(3)], 1)  # (3n, 3)
-    P_T = link.field_projection(ones)  # (K, 3): uniform translation fields
-    P_R = link.field_projection(rot)  # (K, 3): rotation fields e_i x u
-    # centrifugal: -w x (w x u) = -(w.u) w + |w|^2 u ; bilinear pieces
-    Pu = link.field_projection(u.ravel())  # (K,)
-    Pab = np.stack([link.field_projection((u[:, a:a + 1] * np.eye(3)[b]).ravel())
-                    for a in range(3) for b in range(3)], 1).reshape(-1, 3, 3)  # (K, a, b)
+    # centrifugal: -w x (w x u) = -(w.u) w + |w|^2 u, from the bilinear pieces Pab and Pu
+    P_T, P_R, Pu, Pab = link.rigid_projections()
     out = {}
     b = np.einsum("tji,tj->ti", A, acc)  # A^T R''
     out["inertia"] = -(b @ P_T.T + alpha_body @ P_R.T)

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from trackchain.fe_link.link import analyse_link, link_stress_modes, paper_reference
+from trackchain.fe_link.link import build_link, link_modes, link_stress_modes, paper_reference
 from trackchain.fe_link.stress import max_shear, von_mises
 from trackchain.kinematics import rotation_from_ep
 from trackchain.params import ParameterError, params_from_dict
@@ -109,23 +109,24 @@ def postprocess_link(res: dict, link: int = 50, n_modes: int = 10, mesh: str = "
     if not (1 <= n_modes <= 10):
         raise ParameterError(f"modes = {n_modes}: must lie in [1, 10] (Table II damping)")
     params = load_params_from(res)
-    analysis = analyse_link(params.link, mesh, n_modes)
-    ml = ModalLink.from_fe(analysis.fe, analysis.modes)
+    fe = build_link(params.link, mesh)
+    modes = link_modes(fe, n_modes)  # consistent mass only: no lumped solve needed here
+    ml = ModalLink.from_fe(fe, modes)
     li = links.index(link)
     t = res["time"]
     rx = link_reactions(res)
-    com = analysis.fe.props.center_of_mass
+    com = fe.props.center_of_mass
     groups, singles, A = link_modal_forces(res, ml, rx, li, com, params.link.geometry.pitch)
     Q = singles
     table2 = paper_reference()["table2_experimental_modal_analysis"]
     zeta = np.array(table2["damping_ratio_percent"][:n_modes]) / 100
-    w = analysis.modes.omega
+    w = modes.omega
     total = sum(groups.values())
     dt = float(t[1] - t[0])
     P_dyn, _ = duhamel_recursive(dt, total, w, zeta)
     P_sta = sum(groups[g] for g in STATIC_ORIGINS) / w**2
-    sm = link_stress_modes(analysis.fe, analysis.modes)  # (K, ne, 6)
-    picks = {k: v for k, v in analysis.fe.mesh.picks.items() if k.startswith("element_")}
+    sm = link_stress_modes(fe, modes)  # (K, ne, 6)
+    picks = {k: v for k, v in fe.mesh.picks.items() if k.startswith("element_")}
     pick_idx = list(picks.values())
     s_dyn = np.einsum("tk,kei->tei", P_dyn, sm[:, pick_idx])
     s_sta = np.einsum("tk,kei->tei", P_sta, sm[:, pick_idx])
@@ -140,11 +141,11 @@ def postprocess_link(res: dict, link: int = 50, n_modes: int = 10, mesh: str = "
                                                 w, zeta)
         every = {"groups": g_all, "P_dynamic": Pd_all, "P_static": Ps_all,
                  "links": np.asarray(links)}
-    node = analysis.fe.mesh.picks["node_696_pin_longitudinal"]
-    phi_node = analysis.modes.shapes.reshape(-1, 3, n_modes)[node]  # (3, K)
+    node = fe.mesh.picks["node_696_pin_longitudinal"]
+    phi_node = modes.shapes.reshape(-1, 3, n_modes)[node]  # (3, K)
     At = np.swapaxes(A, -1, -2)
     return LinkPost(link, t, groups_full, P_dyn, P_sta, picks, s_dyn, s_sta, vm_dyn_all,
-                    vm_sta_all, analysis.modes.frequencies_hz, zeta,
+                    vm_sta_all, modes.frequencies_hz, zeta,
                     float(np.abs(r_f[1:]).max()), float(np.abs(r_m[1:]).max()), peak_f,
                     P_dyn @ phi_node.T, P_sta @ phi_node.T,
                     np.einsum("tij,tj->ti", At, rx.rear_force[:, li]),
