@@ -144,8 +144,11 @@ class ContactModel:
     def _rails(self, L: BodyStates, W: BodyStates, per_kind, moment, wf, wt) -> None:
         """Idler, rollers and carrier on both rails of every link, surface and edge contact.
 
-        Only the link-wheel pairs within reach are evaluated (gathered into flat arrays)."""
+        The wheel's stiffness and damping are those of the link-wheel pair (the paper states one
+        contact condition per pair, the wheel centre in the link frame), shared equally by the
+        two rails. Only the pairs within reach are evaluated (gathered into flat arrays)."""
         c = self.p.contact
+        k_rail, d_rail = c.wheel.stiffness / 2, c.wheel.damping / 2
         radius_w = self.wheel_radius[1:self.n_side]
         d = W.R[:, None, 1:] - L.R[:, :, None]  # (2, n, w, 3)
         cl = np.einsum("slji,slwj->slwi", L.A, d) + self.com  # wheel centre in link frame
@@ -176,7 +179,7 @@ class ContactModel:
             v_rel = (vl + _cross(wl, r_l)) - (vw + _cross(ww, r_w))
             n_g = np.einsum("mij,mj->mi", A[:, :, :2], nrm)  # rail -> wheel, global
             ddot = np.sum(v_rel * n_g, -1)
-            fn = law.kelvin_voigt(delta, ddot, c.wheel.stiffness, c.wheel.damping)
+            fn = law.kelvin_voigt(delta, ddot, k_rail, d_rail)
             vt = v_rel - ddot[:, None] * n_g
             ft = law.coulomb(vt, fn, c.wheel.friction, c.friction_regularisation)
             f = -fn[:, None] * n_g + ft  # on the link
@@ -250,7 +253,11 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product over the last axis (3), broadcasting; faster than np.cross here."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], -1)
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    np.subtract(a1 * b2, a2 * b1, out=out[..., 0])
+    np.subtract(a2 * b0, a0 * b2, out=out[..., 1])
+    np.subtract(a0 * b1, a1 * b0, out=out[..., 2])
+    return out
 
 
 def _flat_unit(e: np.ndarray) -> np.ndarray:

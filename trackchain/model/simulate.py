@@ -2,7 +2,7 @@
 
 The contact forces of all links and wheels are computed once per step, at the start of the
 step, by :class:`trackchain.model.contact.ContactModel` (numpy, all links at once) from the
-state predicted to the end of the step (x + h v): this cancels the first-order lag of an
+state predicted to the end of the step (x + h v + h^2 a / 2): this cancels the lag of an
 explicit force (MODEL.md, EXUDYN-NOTES: a lagged penalty force acts like a negative damping
 K h). Step halving (tests/model/test_simulate.py, scripts/bench.py) shows the convergence.
 """
@@ -27,7 +27,18 @@ from trackchain.model.assembly import (
 from trackchain.model.contact import KINDS, BodyStates, ContactForces, ContactModel
 from trackchain.params import Params
 
-__all__ = ["G_bar", "rotation_from_ep", "run", "Runner", "summarise", "joint_residual"]
+__all__ = ["G_bar", "rotation_from_ep", "run", "Runner", "summarise", "joint_residual",
+           "predict_positions"]
+
+
+def predict_positions(q: np.ndarray, q_t: np.ndarray, q_tt: np.ndarray, h: float) -> np.ndarray:
+    """Coordinates predicted to the end of a step of h s, q + h q_t + h^2/2 q_tt (any shape).
+
+    The lagged contact forces are evaluated there. Under generalized-alpha (spectral radius
+    0.8) a penalty force K x applied this way is dissipative up to omega h = 1.35; predicted by
+    q + h q_t only it gains about 1 % energy a step at omega h = 0.5 and 13 % at 1.0, which a
+    stiff contact's damping cannot always remove (tests/model/test_simulate.py)."""
+    return q + h * q_t + (0.5 * h * h) * q_tt
 
 
 @dataclass
@@ -110,7 +121,8 @@ class Runner:
 
     def states(self, predict: float = 0.0) -> tuple[np.ndarray, ...]:
         """Positions (nb, 3), Euler parameters (nb, 4), their rates, accelerations of every
-        moving body (order ``body_ids``); positions predicted ``predict`` s ahead."""
+        moving body (order ``body_ids``). With ``predict`` = h the positions are predicted to the
+        step's end by :func:`predict_positions` (velocities are left at t)."""
         import exudyn as exu
 
         sd = self.mbs.systemData
@@ -119,7 +131,8 @@ class Runner:
         qt = sd.GetODE2Coordinates_t(exu.ConfigurationType.Current)
         q, qt = q[self.coord], qt[self.coord]
         if predict:
-            q = q + predict * qt
+            qtt = sd.GetODE2Coordinates_tt(exu.ConfigurationType.Current)[self.coord]
+            q = predict_positions(q, qt, qtt, predict)
         return q[:, :3], q[:, 3:], qt[:, :3], qt[:, 3:]
 
     def body_states(self, predict: float = 0.0) -> BodyStates:
@@ -228,7 +241,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
     for key, value in (newton or {}).items():
         setattr(ss.timeIntegration.newton, key, value)
     ss.timeIntegration.adaptiveStep = False
-    ss.timeIntegration.verboseMode = 0
+    ss.timeIntegration.verboseMode = int(os.environ.get("TRACKCHAIN_VERBOSE", 0))
     ss.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     ss.solution.file.write = False
     ss.show.computationTime = False
