@@ -392,6 +392,7 @@ class Simulation:
     output_dt: float = 1e-3
     spectral_radius: float = 0.8
     settle_time: float = 0.1  # s, drive held at zero while the vehicle settles
+    newton_tolerance: float = 1e-7  # Newton's relative residual tolerance per step
 
     def __post_init__(self) -> None:
         _in_range("simulation.t_end", self.t_end, 0.0, 1e4, open_lo=True)
@@ -399,6 +400,7 @@ class Simulation:
         _in_range("simulation.output_dt", self.output_dt, self.dt, max(self.t_end, self.dt))
         _in_range("simulation.spectral_radius", self.spectral_radius, 0.0, 1.0)
         _in_range("simulation.settle_time", self.settle_time, 0.0, 1e3)
+        _in_range("simulation.newton_tolerance", self.newton_tolerance, 1e-12, 1e-4)
 
 
 @dataclass(frozen=True)

@@ -40,18 +40,26 @@ class BodyStates:
 @dataclass(frozen=True)
 class ContactForces:
     """per_kind (6, n_links, 3) N global force of each kind on each link; moments
-    (6, n_links, 3) N m its moment about the link's centre of mass (global); points
-    (6, n_links, 3) m the point on the resultant's line nearest the CoM; link_force/link_torque
-    (n_links, 3) resultant at each link's centre of mass; wheel_force/wheel_torque
-    (n_wheels, 3) on the wheels (about their centres)."""
+    (6, n_links, 3) N m its moment about the link's centre of mass (global); link_force/
+    link_torque (n_links, 3) resultant at each link's centre of mass; wheel_force/wheel_torque
+    (n_wheels, 3) on the wheels (about their centres); link_R (n_links, 3) m the links'
+    centres of mass the moments are taken about."""
 
     per_kind: np.ndarray
     moments: np.ndarray
-    points: np.ndarray
     link_force: np.ndarray
     link_torque: np.ndarray
     wheel_force: np.ndarray
     wheel_torque: np.ndarray
+    link_R: np.ndarray
+
+    @property
+    def points(self) -> np.ndarray:
+        """Application points (6, n_links, 3) m: per kind, the point on the resultant's line
+        nearest the CoM (r x F = M with r perpendicular to F); NaN where a kind is absent."""
+        f2 = np.sum(self.per_kind**2, -1, keepdims=True)
+        arm = _cross(self.per_kind, self.moments) / np.maximum(f2, 1e-30)
+        return np.where(f2 > 0, self.link_R[None] + arm, np.nan)
 
 
 class ContactModel:
@@ -108,12 +116,8 @@ class ContactModel:
         self._sprocket(L, W, per_kind, moment, wf, wt)
         per_kind = per_kind.reshape(len(KINDS), 2 * n, 3)
         moment = moment.reshape(len(KINDS), 2 * n, 3)
-        # application points: r x F = M with r perpendicular to F (least norm), per kind
-        f2 = np.sum(per_kind**2, -1, keepdims=True)
-        arm = _cross(per_kind, moment) / np.maximum(f2, 1e-30)
-        points = np.where(f2 > 0, links.R[None] + arm, np.nan)
-        return ContactForces(per_kind, moment, points, per_kind.sum(0), moment.sum(0),
-                             wf.reshape(-1, 3), wt.reshape(-1, 3))
+        return ContactForces(per_kind, moment, per_kind.sum(0), moment.sum(0),
+                             wf.reshape(-1, 3), wt.reshape(-1, 3), links.R)
 
     # ------------------------------------------------------------------------------------
     def _ground(self, L: BodyStates, per_kind, moment) -> None:
@@ -166,24 +170,29 @@ class ContactModel:
         ax = np.einsum("mji,mj->mi", A, W.A[si, wj][:, :, 2])  # wheel axis in link frame
         radius = radius_w[wi]
         kinds = self.wheel_kind[wj]
-        for zr in self.rail_z:
-            cj = clp + ((zr - clp[:, 2]) / ax[:, 2])[:, None] * ax
-            delta, nrm, q = law.circle_on_segment(cj[:, :2], radius, self.rail_half,
-                                                  self.rail_top)
-            hit = delta > 0
-            if not hit.any():
-                continue
-            q3 = np.concatenate([q, np.full((len(q), 1), zr)], -1) - self.com
-            r_l = np.einsum("mij,mj->mi", A, q3)  # CoM -> contact point, global
-            r_w = Rl + r_l - Rw
-            v_rel = (vl + _cross(wl, r_l)) - (vw + _cross(ww, r_w))
-            n_g = np.einsum("mij,mj->mi", A[:, :, :2], nrm)  # rail -> wheel, global
+        # both rails at once: pair p on rail r is row r * m + p
+        m = len(si)
+        zr = np.repeat(self.rail_z, m)
+        clp2, ax2 = np.tile(clp, (2, 1)), np.tile(ax, (2, 1))
+        cj = clp2 + ((zr - clp2[:, 2]) / ax2[:, 2])[:, None] * ax2
+        delta, nrm, q = law.circle_on_segment(cj[:, :2], np.tile(radius, 2), self.rail_half,
+                                              self.rail_top)
+        hit = np.nonzero(delta > 0)[0]
+        if len(hit):
+            p = hit % m  # the pair of each touching rail
+            Ah = A[p]
+            q3 = np.concatenate([q[hit], zr[hit, None]], -1) - self.com
+            r_l = np.einsum("mij,mj->mi", Ah, q3)  # CoM -> contact point, global
+            r_w = Rl[p] + r_l - Rw[p]
+            v_rel = (vl[p] + _cross(wl[p], r_l)) - (vw[p] + _cross(ww[p], r_w))
+            n_g = np.einsum("mij,mj->mi", Ah[:, :, :2], nrm[hit])  # rail -> wheel, global
             ddot = np.sum(v_rel * n_g, -1)
-            fn = law.kelvin_voigt(delta, ddot, k_rail, d_rail)
+            fn = law.kelvin_voigt(delta[hit], ddot, k_rail, d_rail)
             vt = v_rel - ddot[:, None] * n_g
             ft = law.coulomb(vt, fn, c.wheel.friction, c.friction_regularisation)
             f = -fn[:, None] * n_g + ft  # on the link
-            self._accumulate(per_kind, moment, wf, wt, si, li, wj, kinds, f, r_l, r_w)
+            self._accumulate(per_kind, moment, wf, wt, si[p], li[p], wj[p], kinds[p], f, r_l,
+                             r_w)
         near_stop = np.abs(clp[:, 1] - self.rail_top - radius) < 0.02
         self._side_stop(L, W, si, li, wj, clp, near_stop, per_kind, moment, wf, wt)
 

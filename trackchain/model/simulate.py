@@ -95,12 +95,12 @@ class Runner:
                            for j in self.joint_ids]
         self.joint_data = self._joint_data()
         self.contact_s = 0.0
+        self._loaded = np.ones(len(self.loads), bool)  # loads last set to a non-zero value
         n_l, n_w = len(self.link_ids), len(self.wheel_ids)
         z = np.zeros
         nk = len(KINDS)
-        self.applied = ContactForces(z((nk, n_l, 3)), z((nk, n_l, 3)),
-                                     np.full((nk, n_l, 3), np.nan), z((n_l, 3)), z((n_l, 3)),
-                                     z((n_w, 3)), z((n_w, 3)))
+        self.applied = ContactForces(z((nk, n_l, 3)), z((nk, n_l, 3)), z((n_l, 3)),
+                                     z((n_l, 3)), z((n_w, 3)), z((n_w, 3)), z((n_l, 3)))
 
     def _joint_data(self) -> dict[str, np.ndarray]:
         """Static description of every revolute joint (order ``joint_ids``): paper numbers of
@@ -148,9 +148,13 @@ class Runner:
         cf = self.contact.evaluate(s.take(self.rows_links), s.take(self.rows_wheels))
         forces = np.concatenate([cf.link_force, cf.wheel_force])
         torques = np.concatenate([cf.link_torque, cf.wheel_torque])
-        for (fl, tl), f, m in zip(self.loads, forces.tolist(), torques.tolist()):
-            self.mbs.SetLoadParameter(fl, "loadVector", f)
-            self.mbs.SetLoadParameter(tl, "loadVector", m)
+        loaded = np.any(forces != 0, 1) | np.any(torques != 0, 1)
+        # a load that was zero and stays zero is not set again
+        for i in np.flatnonzero(loaded | self._loaded).tolist():
+            fl, tl = self.loads[i]
+            self.mbs.SetLoadParameter(fl, "loadVector", forces[i].tolist())
+            self.mbs.SetLoadParameter(tl, "loadVector", torques[i].tolist())
+        self._loaded = loaded
         self.contact_s += time.perf_counter() - t0
         return cf
 
@@ -238,6 +242,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
     ss.timeIntegration.endTime = steps * h
     ss.timeIntegration.generalizedAlpha.spectralRadius = sim.spectral_radius
     ss.timeIntegration.newton.useModifiedNewton = True
+    ss.timeIntegration.newton.relativeTolerance = sim.newton_tolerance
     for key, value in (newton or {}).items():
         setattr(ss.timeIntegration.newton, key, value)
     ss.timeIntegration.adaptiveStep = False
