@@ -56,6 +56,7 @@ def bench_vehicle(t_end: float, halving_t_end: float) -> dict:
     """Wall time of a vehicle run and the step-halving comparison."""
     import numpy as np
 
+    from trackchain.model.contact import KINDS
     from trackchain.model.simulate import Runner, run, summarise
 
     params = load_params()
@@ -77,12 +78,18 @@ def bench_vehicle(t_end: float, halving_t_end: float) -> dict:
         d = rh.data
         ch, l50 = rr.body_ids.index(2), rr.body_ids.index(50)
         t = d["time"]
+        peaks = np.linalg.norm(d["contact_force_global"], axis=-1).max(axis=0)  # (kind, link)
         sel = t > params.drive.ramp_time
         halving[f"{dt:g}"] = {
             "completed": rh.completed,
             "chassis_acceleration_mps2": float(np.polyfit(t[sel], d["velocity"][sel, ch, 0],
                                                           1)[0]),
             "link50_position_m": d["position"][:, l50].tolist()[::100],
+            # impact peaks converge in distribution, not link by link (the impacts are
+            # chaotic): the median over the links that met each kind
+            "median_link_peak_contact_force_N": {
+                k: float(np.median(peaks[j][peaks[j] > 0])) if (peaks[j] > 0).any() else 0.0
+                for j, k in enumerate(KINDS)},
         }
     a, b = list(halving.values())
     diff = np.abs(np.array(a["link50_position_m"]) - np.array(b["link50_position_m"])).max()

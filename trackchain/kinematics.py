@@ -27,6 +27,18 @@ def G_bar(ep: np.ndarray) -> np.ndarray:
                          np.stack([-e3, e2, -e1, e0], -1)], -2)
 
 
+def omega_global(ep: np.ndarray, ep_t: np.ndarray) -> np.ndarray:
+    """Angular velocity (..., 3) rad/s in global components, 2 G theta_dot with the global
+    G = [[-e1, e0, -e3, e2], [-e2, e3, e0, -e1], [-e3, -e2, e1, e0]] (= A G-bar theta_dot);
+    ep (..., 4) is normalised first."""
+    e = ep / np.linalg.norm(ep, axis=-1, keepdims=True)
+    e0, e1, e2, e3 = np.moveaxis(e, -1, 0)
+    d0, d1, d2, d3 = np.moveaxis(ep_t, -1, 0)
+    return 2 * np.stack([-e1 * d0 + e0 * d1 - e3 * d2 + e2 * d3,
+                         -e2 * d0 + e3 * d1 + e0 * d2 - e1 * d3,
+                         -e3 * d0 - e2 * d1 + e1 * d2 + e0 * d3], -1)
+
+
 def skew(u: np.ndarray) -> np.ndarray:
     """Skew matrices (..., 3, 3) with skew(u) v = u x v."""
     z = np.zeros(u.shape[:-1])

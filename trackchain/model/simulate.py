@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from trackchain.kinematics import G_bar, rotation_from_ep
+from trackchain.kinematics import G_bar, omega_global, rotation_from_ep
 from trackchain.model.assembly import (
     Vehicle,
     build_vehicle,
@@ -95,6 +95,7 @@ class Runner:
                            for j in self.joint_ids]
         self.joint_data = self._joint_data()
         self.contact_s = 0.0
+        self._q_ref = None  # reference coordinates (constant), read at the first state
         self._loaded = np.ones(len(self.loads), bool)  # loads last set to a non-zero value
         n_l, n_w = len(self.link_ids), len(self.wheel_ids)
         z = np.zeros
@@ -120,16 +121,16 @@ class Runner:
         return {k: np.array(v) for k, v in out.items()}
 
     def states(self, predict: float = 0.0) -> tuple[np.ndarray, ...]:
-        """Positions (nb, 3), Euler parameters (nb, 4), their rates, accelerations of every
-        moving body (order ``body_ids``). With ``predict`` = h the positions are predicted to the
-        step's end by :func:`predict_positions` (velocities are left at t)."""
+        """Positions (nb, 3), Euler parameters (nb, 4) and their rates of every moving body
+        (order ``body_ids``). With ``predict`` = h the positions are predicted to the step's
+        end by :func:`predict_positions` (velocities are left at t)."""
         import exudyn as exu
 
         sd = self.mbs.systemData
-        q = sd.GetODE2Coordinates(exu.ConfigurationType.Current) + sd.GetODE2Coordinates(
-            exu.ConfigurationType.Reference)
-        qt = sd.GetODE2Coordinates_t(exu.ConfigurationType.Current)
-        q, qt = q[self.coord], qt[self.coord]
+        if self._q_ref is None:
+            self._q_ref = sd.GetODE2Coordinates(exu.ConfigurationType.Reference)[self.coord]
+        q = sd.GetODE2Coordinates(exu.ConfigurationType.Current)[self.coord] + self._q_ref
+        qt = sd.GetODE2Coordinates_t(exu.ConfigurationType.Current)[self.coord]
         if predict:
             qtt = sd.GetODE2Coordinates_tt(exu.ConfigurationType.Current)[self.coord]
             q = predict_positions(q, qt, qtt, predict)
@@ -137,10 +138,7 @@ class Runner:
 
     def body_states(self, predict: float = 0.0) -> BodyStates:
         R, ep, v, ept = self.states(predict)
-        A = rotation_from_ep(ep)
-        w_body = np.einsum("nij,nj->ni", G_bar(ep / np.linalg.norm(ep, axis=1)[:, None]), ept)
-        w = np.einsum("nij,nj->ni", A, w_body)
-        return BodyStates(R, A, v, w)
+        return BodyStates(R, rotation_from_ep(ep), v, omega_global(ep, ept))
 
     def apply_contact(self, s: BodyStates):
         """Evaluate the contact forces for the (predicted) states ``s`` and set the loads."""
