@@ -2,9 +2,10 @@
 
 fe_link: per mesh resolution, the wall seconds of meshing, of assembling K and M, and of
 the free-free modal analysis for 20 elastic modes (consistent mass).
-vehicle: wall seconds per simulated second of the full vehicle, split into the solver and
-the contact evaluation, and a step-halving check of the lagged contact forces (the chassis
-acceleration and link 50's path at dt and dt/2).
+vehicle: wall seconds per simulated second of the full vehicle, split into Exudyn's solver,
+the contact evaluation, the coupling (reading states, setting loads) and the recording, and
+a step-halving check of the lagged contact forces (the chassis acceleration, link 50's path
+and the median impact peaks at dt and dt/2).
 """
 
 from __future__ import annotations
@@ -67,9 +68,14 @@ def bench_vehicle(t_end: float, halving_t_end: float) -> dict:
     out = {"t_end_s": s["t_end"], "dt_s": params.simulation.dt, "steps": res.steps,
            "completed": res.completed, "wall_s": round(res.wall_s, 2),
            "contact_s": round(res.contact_s, 2),
-           "solver_s": round(res.wall_s - res.contact_s, 2),
+           # reading the states from Exudyn and setting the loads
+           "coupling_s": round(res.timing["state"] + res.timing["loads"], 2),
+           "record_s": round(res.timing["record"], 2),
+           "solver_s": round(res.solver_s, 2),
            "wall_s_per_simulated_s": round(res.wall_s / sim_t, 2),
            "contact_share": round(res.contact_s / res.wall_s, 3),
+           "contact_and_coupling_share": round(
+               (res.contact_s + res.timing["state"] + res.timing["loads"]) / res.wall_s, 3),
            "final_chassis_velocity_mps": s["final_chassis_velocity_mps"]}
     halving = {}
     for dt in (params.simulation.dt, params.simulation.dt / 2):

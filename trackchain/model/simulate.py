@@ -66,8 +66,18 @@ class RunResult:
     completed: bool
     message: str
     wall_s: float
-    contact_s: float
+    timing: dict[str, float]  # wall s in the pre-step work: state, contact, loads, record
     steps: int
+
+    @property
+    def contact_s(self) -> float:
+        """Wall seconds of the contact evaluation (numpy, all links at once)."""
+        return self.timing["contact"]
+
+    @property
+    def solver_s(self) -> float:
+        """Wall seconds in Exudyn's solver: the run less the pre-step work."""
+        return self.wall_s - sum(self.timing.values())
 
 
 class Runner:
@@ -94,7 +104,7 @@ class Runner:
         self.joint_objs = [self.veh.wheel_joints.get(j, self.veh.link_joints.get(j))
                            for j in self.joint_ids]
         self.joint_data = self._joint_data()
-        self.contact_s = 0.0
+        self.timing = {"state": 0.0, "contact": 0.0, "loads": 0.0, "record": 0.0}
         self._q_ref = None  # reference coordinates (constant), read at the first state
         self._loaded = np.ones(len(self.loads), bool)  # loads last set to a non-zero value
         n_l, n_w = len(self.link_ids), len(self.wheel_ids)
@@ -144,6 +154,8 @@ class Runner:
         """Evaluate the contact forces for the (predicted) states ``s`` and set the loads."""
         t0 = time.perf_counter()
         cf = self.contact.evaluate(s.take(self.rows_links), s.take(self.rows_wheels))
+        t1 = time.perf_counter()
+        self.timing["contact"] += t1 - t0
         forces = np.concatenate([cf.link_force, cf.wheel_force])
         torques = np.concatenate([cf.link_torque, cf.wheel_torque])
         loaded = np.any(forces != 0, 1) | np.any(torques != 0, 1)
@@ -153,7 +165,7 @@ class Runner:
             self.mbs.SetLoadParameter(fl, "loadVector", forces[i].tolist())
             self.mbs.SetLoadParameter(tl, "loadVector", torques[i].tolist())
         self._loaded = loaded
-        self.contact_s += time.perf_counter() - t0
+        self.timing["loads"] += time.perf_counter() - t1
         return cf
 
     def record(self, rec: Recorder, t: float, cf) -> None:
@@ -219,14 +231,16 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
         k = state["step"]
         t0 = time.perf_counter()
         s = r.body_states(h)  # predicted to the step's end; finite iff the state is
-        r.contact_s += time.perf_counter() - t0  # state read counted with the contact work
+        r.timing["state"] += time.perf_counter() - t0
         if not (np.all(np.isfinite(s.R)) and np.all(np.isfinite(s.v))):
             state["fail"] = (f"state not finite at t = {t:.5f} s (step {k}); likely cause: "
                              "contact penetration too deep for the step size (reduce dt)")
             return False
         if k % out_every == 0:
             # the state at t was reached under the loads of the step just ended: record those
+            t0 = time.perf_counter()
             r.record(rec, t, r.applied)
+            r.timing["record"] += time.perf_counter() - t0
         set_drive(r.veh, t + h)  # the constraint holds at the end of the step
         r.applied = r.apply_contact(s)
         state["step"] = k + 1
@@ -267,7 +281,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
     if bar is not None:
         bar.close()
     data = rec.stacked() if rec.t else {}
-    return RunResult(r.veh, data, ok, message, wall, r.contact_s, state["step"])
+    return RunResult(r.veh, data, ok, message, wall, dict(r.timing), state["step"])
 
 
 def joint_residual(runner: Runner, data: dict[str, np.ndarray]) -> np.ndarray:
@@ -306,6 +320,9 @@ def summarise(runner: Runner, res: RunResult) -> dict:
         "dt": (float(t[-1]) / max(steps - 1, 1)) if len(t) else None,
         "wall_s": res.wall_s,
         "contact_s": res.contact_s,
+        "coupling_s": res.timing["state"] + res.timing["loads"],
+        "record_s": res.timing["record"],
+        "solver_s": res.solver_s,
         "wall_s_per_simulated_s": res.wall_s / max(float(t[-1]) if len(t) else 1e-9, 1e-9),
         "links": "rigid",
         "completed": res.completed,
