@@ -63,9 +63,10 @@ def test_link_50_travels_the_loop(full):
     assert 1.0 < t[np.argmax(fs > 0)] < 1.4
 
 
-@pytest.mark.xfail(strict=True, reason="2026-12-14: the idler's impacts on link 50 (84 kN at "
-                   "2.49 s) exceed its sprocket engagement (39 kN at 1.28 s); the paper finds "
-                   "the sprocket's the largest. Open in the vehicle issue.")
+@pytest.mark.xfail(strict=True, reason="2026-12-14: the idler's impacts on link 50 (57 kN at "
+                   "2.49 s) exceed its sprocket engagement (49 kN at 1.27 s); over all links "
+                   "the two are of one size (median peaks 50 / 46 kN). The paper finds the "
+                   "sprocket's the largest. Open in the vehicle issue.")
 def test_largest_contact_force_on_link_50_is_the_sprockets(full):
     r, res, _ = full
     d = res.data
@@ -76,8 +77,9 @@ def test_largest_contact_force_on_link_50_is_the_sprockets(full):
 
 
 @pytest.mark.xfail(strict=True, reason="2026-12-14: in the symmetric straight run the links' "
-                   "lateral offset from the wheels stays inside the 5 mm side-stop clearance, "
-                   "so the side stops never act (the paper: at the idler, t = 2.6 s). Open.")
+                   "lateral offset from the wheels stays within about 1 mm, inside the 5 mm "
+                   "side-stop clearance, so the side stops never act (the paper: at the "
+                   "idler, t = 2.6 s). Open.")
 def test_side_stops_act_at_the_idler(full):
     r, res, _ = full
     d = res.data
