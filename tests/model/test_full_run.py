@@ -68,12 +68,11 @@ def test_link_50_travels_the_loop(full):
                    "the two are of one size (median peaks 50 / 46 kN). The paper finds the "
                    "sprocket's the largest. Open in the vehicle issue.")
 def test_largest_contact_force_on_link_50_is_the_sprockets(full):
-    r, res, _ = full
-    d = res.data
-    lk = r.link_ids.index(50)
-    mags = np.linalg.norm(d["contact_force_global"][:, :, lk], axis=-1).max(axis=0)
-    wheel_kinds = [KINDS.index(k) for k in ("sprocket", "rollers", "carrier", "idler")]
-    assert np.argmax(mags[wheel_kinds]) == 0, dict(zip(KINDS, mags.round()))
+    _, _, s = full
+    peaks = s["reference_link_peak_contact_force"]
+    wheel_kinds = ("sprocket", "rollers", "carrier", "idler")
+    largest = max(wheel_kinds, key=lambda k: peaks[k]["force_N"])
+    assert largest == "sprocket", {k: round(peaks[k]["force_N"]) for k in wheel_kinds}
 
 
 @pytest.mark.xfail(strict=True, reason="2026-12-14: in the symmetric straight run the links' "

@@ -27,6 +27,11 @@ def test_short_run_completes_with_records(short):
     assert d["joint_multipliers"].shape == (n_out, 102, 5)
     assert d["contact_force_global"].shape == (n_out, len(KINDS), 84, 3)
     assert np.all(np.isfinite(d["position"]))
+    # the interval peak covers every step's loads, the sample among them
+    assert d["contact_force_peak"].shape == (n_out, len(KINDS), 84)
+    sample = np.linalg.norm(d["contact_force_global"], axis=-1)
+    assert np.all(d["contact_force_peak"] >= sample * (1 - 1e-12))
+    assert d["contact_force_peak"].max() > sample.max() * (1 - 1e-12) > 0
 
 
 def test_joint_residual_along_the_run(short):

@@ -36,6 +36,9 @@ LAYOUT = {  # dataset -> (record key, description)
     "contact/moment_global": ("contact_moment_global",
                               "(n_out, 6, 84, 3) N m about the link centre of mass, global"),
     "contact/point_global": ("contact_point_global", "(n_out, 6, 84, 3) m, NaN if none"),
+    "contact/force_peak": ("contact_force_peak",
+                           "(n_out, 6, 84) N, largest |force| of each kind on each link over "
+                           "the steps of the output interval ending at the record"),
     "sprocket/angle": ("sprocket_angle", "(n_out, 2) rad about Z, right and left"),
 }
 

@@ -108,6 +108,8 @@ class Runner:
         self._q_ref = None  # reference coordinates (constant), read at the first state
         self._loaded = np.ones(len(self.loads), bool)  # loads last set to a non-zero value
         n_l, n_w = len(self.link_ids), len(self.wheel_ids)
+        # largest |force| (kinds, links) N of every step since the last record
+        self.peak = np.zeros((len(KINDS), n_l))
         z = np.zeros
         nk = len(KINDS)
         self.applied = ContactForces(z((nk, n_l, 3)), z((nk, n_l, 3)), z((n_l, 3)),
@@ -154,6 +156,7 @@ class Runner:
         """Evaluate the contact forces for the (predicted) states ``s`` and set the loads."""
         t0 = time.perf_counter()
         cf = self.contact.evaluate(s.take(self.rows_links), s.take(self.rows_wheels))
+        np.maximum(self.peak, np.sqrt(np.sum(cf.per_kind**2, -1)), out=self.peak)
         t1 = time.perf_counter()
         self.timing["contact"] += t1 - t0
         forces = np.concatenate([cf.link_force, cf.wheel_force])
@@ -200,6 +203,7 @@ class Runner:
                 cut_force=cut, contact_force_global=cf.per_kind,
                 contact_moment_global=cf.moments,
                 contact_force_link=per_link_frame, contact_point_global=cf.points,
+                contact_force_peak=self.peak.copy(),
                 sprocket_angle=np.array(angle))
 
 
@@ -240,6 +244,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
             # the state at t was reached under the loads of the step just ended: record those
             t0 = time.perf_counter()
             r.record(rec, t, r.applied)
+            r.peak[:] = 0.0
             r.timing["record"] += time.perf_counter() - t0
         set_drive(r.veh, t + h)  # the constraint holds at the end of the step
         r.applied = r.apply_contact(s)
@@ -333,4 +338,19 @@ def summarise(runner: Runner, res: RunResult) -> dict:
         "acceleration_phase_mps2": accel,
         "slip_limit_mu_g_mps2": mu_g,
         "max_constraint_residual": float(joint_residual(runner, d).max()) if len(t) else None,
+        "reference_link": p.track.reference_link,
+        "reference_link_peak_contact_force": reference_link_peaks(runner, d),
     }
+
+
+def reference_link_peaks(runner: Runner, data: dict[str, np.ndarray]) -> dict:
+    """Largest contact force of each kind on the reference link (paper: link 50) over every
+    step of the run, and the end of the output interval where it occurred:
+    {kind: {"force_N": float, "time_s": float}} (empty without records)."""
+    if not len(data.get("time", ())):
+        return {}
+    lk = runner.link_ids.index(runner.params.track.reference_link)
+    peak = data["contact_force_peak"][:, :, lk]  # (n_out, kinds)
+    i = np.argmax(peak, axis=0)
+    return {k: {"force_N": float(peak[i[j], j]), "time_s": float(data["time"][i[j]])}
+            for j, k in enumerate(KINDS)}
