@@ -63,10 +63,10 @@ def test_link_50_travels_the_loop(full):
     assert 1.0 < t[np.argmax(fs > 0)] < 1.4
 
 
-@pytest.mark.xfail(strict=True, reason="2026-12-14: the idler's impacts on link 50 (57 kN at "
-                   "2.49 s) exceed its sprocket engagement (49 kN at 1.27 s); over all links "
-                   "the two are of one size (median peaks 50 / 46 kN). The paper finds the "
-                   "sprocket's the largest. Open in the vehicle issue.")
+@pytest.mark.xfail(strict=True, reason="2026-12-14: the carrier's and the idler's impacts on link "
+                   "50 (68 and 57 kN) exceed its sprocket engagement (49 kN at 1.27 s); over "
+                   "all links sprocket and idler are of one size (median peaks 47 / 54 kN). "
+                   "The paper finds the sprocket's the largest. Open in the vehicle issue.")
 def test_largest_contact_force_on_link_50_is_the_sprockets(full):
     _, _, s = full
     peaks = s["reference_link_peak_contact_force"]
