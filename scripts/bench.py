@@ -84,7 +84,7 @@ def bench_vehicle(t_end: float, halving_t_end: float) -> dict:
         d = rh.data
         ch, l50 = rr.body_ids.index(2), rr.body_ids.index(50)
         t = d["time"]
-        peaks = np.linalg.norm(d["contact_force_global"], axis=-1).max(axis=0)  # (kind, link)
+        peaks = d["contact_force_peak"].max(axis=0)  # (kind, link), over every step
         sel = t > params.drive.ramp_time
         halving[f"{dt:g}"] = {
             "completed": rh.completed,

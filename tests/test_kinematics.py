@@ -1,5 +1,6 @@
-"""Euler-parameter kinematics (MODEL.md section 1). Reference: the identities of the
-definitions themselves (G-bar G-bar^T = 4 I, omega = A omega-bar, A orthonormal)."""
+"""Euler-parameter kinematics (MODEL.md section 1). References: the identities of the
+definitions (G-bar G-bar^T = 4 I, omega = A omega-bar, A orthonormal) and, independent of
+G, the angular velocity from the rotation's finite difference, skew(omega) = A_dot A^T."""
 
 import numpy as np
 from hypothesis import given, settings
@@ -27,3 +28,16 @@ def test_global_angular_velocity_is_A_times_body(ep, ep_t):
     assert np.allclose(Gb @ np.swapaxes(Gb, 1, 2), 4 * np.eye(3))
     w_body = np.einsum("nij,nj->ni", Gb, ep_t)
     assert np.allclose(omega_global(ep, ep_t), np.einsum("nij,nj->ni", A, w_body))
+
+
+def test_global_angular_velocity_against_finite_differences():
+    rng = np.random.default_rng(1)
+    ep = rng.normal(size=(20, 4))
+    ep /= np.linalg.norm(ep, axis=1, keepdims=True)
+    ep_t = rng.normal(size=(20, 4))
+    ep_t -= np.sum(ep_t * ep, 1, keepdims=True) * ep
+    h = 1e-6
+    A_dot = (rotation_from_ep(ep + h * ep_t) - rotation_from_ep(ep - h * ep_t)) / (2 * h)
+    W = A_dot @ np.swapaxes(rotation_from_ep(ep), 1, 2)  # skew(omega)
+    w_fd = np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], -1)
+    np.testing.assert_allclose(omega_global(ep, ep_t), w_fd, atol=1e-8)

@@ -29,8 +29,10 @@ def G_bar(ep: np.ndarray) -> np.ndarray:
 
 def omega_global(ep: np.ndarray, ep_t: np.ndarray) -> np.ndarray:
     """Angular velocity (..., 3) rad/s in global components, 2 G theta_dot with the global
-    G = [[-e1, e0, -e3, e2], [-e2, e3, e0, -e1], [-e3, -e2, e1, e0]] (= A G-bar theta_dot);
-    ep (..., 4) is normalised first."""
+    G = [[-e1, e0, -e3, e2], [-e2, e3, e0, -e1], [-e3, -e2, e1, e0]] (= A G-bar theta_dot).
+    ep (..., 4) is normalised first, ep_t (..., 4) is used as given: exact when ep_t is
+    tangent to the unit sphere (ep . ep_t = 0), as the solver's rates are; for a predicted,
+    slightly non-unit ep the error is of second order in the prediction step."""
     e = ep / np.linalg.norm(ep, axis=-1, keepdims=True)
     e0, e1, e2, e3 = np.moveaxis(e, -1, 0)
     d0, d1, d2, d3 = np.moveaxis(ep_t, -1, 0)

@@ -2,7 +2,8 @@
 
 References: the initial layout touches without overlap (zero force); Newton's third law
 (every wheel contact force on a link has its reaction on the wheel: forces and moments about
-the origin cancel); a known penetration gives K times it; side stops restore.
+the origin cancel); a known penetration gives K times it (ground: per grouser point; a
+wheel on a link: per link-wheel pair, shared by the two rails); side stops restore.
 """
 
 import numpy as np
@@ -45,6 +46,35 @@ def test_ground_penetration_gives_k_delta(runner):
     assert flat.sum() >= 20
     np.testing.assert_allclose(g[flat, 1], 9 * P.contact.ground.stiffness * d, rtol=1e-6)
     assert np.all(g[~flat, 1] < 9 * P.contact.ground.stiffness * d)
+
+
+def test_roller_penetration_gives_the_pairs_k_delta(runner):
+    """A roller set d into the middle of a flat ground-run link (both rails, surface contact),
+    the other wheels lifted clear: the link gets K_pair d (half from each rail) and the
+    roller the reaction."""
+    s = runner.body_states()
+    d = 1e-4
+    lay = runner.veh.layout
+    flat = np.abs(lay.pins[:, 1] - lay.pin_height) < 1e-12
+    flat &= np.roll(flat, -1)
+    k = int(np.nonzero(flat)[0][len(np.nonzero(flat)[0]) // 2])  # a right-chain ground link
+    row = runner.rows_links[k]
+    A, R = s.A[row], s.R[row]
+    com = runner.veh.link_props.center_of_mass
+    origin = R - A @ com
+    roller = runner.wheel_ids.index(5)  # the right chain's first lower roller
+    Rw = s.R.copy()
+    Rw[runner.rows_wheels, 1] += 0.5  # every wheel clear of the chains ...
+    radius = P.rollers.radius
+    Rw[runner.rows_wheels[roller]] = origin + A @ np.array(
+        [0.0, P.link.geometry.rail_top + radius - d, 0.0])  # ... but this roller
+    cf = _evaluate(runner, BodyStates(Rw, s.A, s.v * 0, s.w * 0))
+    f = cf.per_kind[KINDS.index("rollers")]
+    np.testing.assert_allclose(A.T @ f[k], [0.0, -P.contact.wheel.stiffness * d, 0.0],
+                               atol=1e-6 * P.contact.wheel.stiffness * d)
+    others = np.delete(np.arange(len(f)), k)
+    assert np.abs(f[others]).max() == 0.0
+    np.testing.assert_allclose(cf.wheel_force[roller], -f[k], rtol=1e-12)
 
 
 def test_action_equals_reaction(runner):

@@ -27,11 +27,26 @@ def test_short_run_completes_with_records(short):
     assert d["joint_multipliers"].shape == (n_out, 102, 5)
     assert d["contact_force_global"].shape == (n_out, len(KINDS), 84, 3)
     assert np.all(np.isfinite(d["position"]))
-    # the interval peak covers every step's loads, the sample among them
     assert d["contact_force_peak"].shape == (n_out, len(KINDS), 84)
-    sample = np.linalg.norm(d["contact_force_global"], axis=-1)
-    assert np.all(d["contact_force_peak"] >= sample * (1 - 1e-12))
-    assert d["contact_force_peak"].max() > sample.max() * (1 - 1e-12) > 0
+
+
+def test_interval_peak_is_the_largest_of_every_steps_loads(short):
+    """Reference: a run recording every step (output_dt = dt; recording only reads, so the
+    dynamics are the same) holds each step's loads; grouped by output interval, their largest
+    magnitudes are the default run's peaks. Record k of the every-step run holds the loads of
+    the step ending at it, so record j of the default run covers records (j-1) n + 1 ... j n."""
+    _, res = short
+    h = P.simulation.dt
+    every = run(with_changes(P, simulation__output_dt=h), t_end=0.02, progress=False)
+    n = int(round(P.simulation.output_dt / h))
+    f = np.linalg.norm(every.data["contact_force_global"], axis=-1)  # (steps, kinds, links)
+    np.testing.assert_array_equal(every.data["contact_force_peak"], f)
+    peak = res.data["contact_force_peak"]
+    expected = np.stack([np.zeros_like(f[0])] + [f[(j - 1) * n + 1: j * n + 1].max(0)
+                                                  for j in range(1, len(peak))])
+    np.testing.assert_array_equal(peak, expected)
+    sample = np.linalg.norm(res.data["contact_force_global"], axis=-1)
+    assert np.any(peak > sample * (1 + 1e-9))  # the samples alone miss some peaks
 
 
 def test_joint_residual_along_the_run(short):

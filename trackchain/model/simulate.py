@@ -35,9 +35,11 @@ def predict_positions(q: np.ndarray, q_t: np.ndarray, q_tt: np.ndarray, h: float
     """Coordinates predicted to the end of a step of h s, q + h q_t + h^2/2 q_tt (any shape).
 
     The lagged contact forces are evaluated there. Under generalized-alpha (spectral radius
-    0.8) a penalty force K x applied this way is dissipative up to omega h = 1.35; predicted by
-    q + h q_t only it gains about 1 % energy a step at omega h = 0.5 and 13 % at 1.0, which a
-    stiff contact's damping cannot always remove (tests/model/test_simulate.py)."""
+    0.8) a penalty force K x applied this way is dissipative up to omega h = 1.35, like a
+    damping ratio of 0.003, 0.015, 0.055, 0.10 at omega h = 0.3, 0.5, 0.8, 1.0; predicted by
+    q + h q_t only it gains energy at every step (amplitude +1 % a step at omega h = 0.5,
+    +13 % at 1.0), which a stiff contact's damping cannot always remove
+    (tests/model/test_simulate.py)."""
     return q + h * q_t + (0.5 * h * h) * q_tt
 
 
@@ -76,7 +78,8 @@ class RunResult:
 
     @property
     def solver_s(self) -> float:
-        """Wall seconds in Exudyn's solver: the run less the pre-step work."""
+        """Wall seconds in Exudyn's solver: the run less the timed pre-step work (it keeps
+        the small untimed rest: setting the drive, the finiteness check, the progress bar)."""
         return self.wall_s - sum(self.timing.values())
 
 
@@ -345,12 +348,15 @@ def summarise(runner: Runner, res: RunResult) -> dict:
 
 def reference_link_peaks(runner: Runner, data: dict[str, np.ndarray]) -> dict:
     """Largest contact force of each kind on the reference link (paper: link 50) over every
-    step of the run, and the end of the output interval where it occurred:
-    {kind: {"force_N": float, "time_s": float}} (empty without records)."""
+    recorded step, and the end of the output interval where it occurred:
+    {kind: {"force_N": float, "time_s": float or None (never in contact)}} (empty without
+    records). The steps after the last record (less than one output interval) are not in it.
+    """
     if not len(data.get("time", ())):
         return {}
     lk = runner.link_ids.index(runner.params.track.reference_link)
     peak = data["contact_force_peak"][:, :, lk]  # (n_out, kinds)
     i = np.argmax(peak, axis=0)
-    return {k: {"force_N": float(peak[i[j], j]), "time_s": float(data["time"][i[j]])}
+    return {k: {"force_N": float(peak[i[j], j]),
+                "time_s": float(data["time"][i[j]]) if peak[i[j], j] > 0 else None}
             for j, k in enumerate(KINDS)}
