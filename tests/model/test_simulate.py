@@ -77,7 +77,7 @@ def test_momentum_balance_with_the_ground(tmp_path):
     r = Runner(params)
     res = run(params, t_end=0.06, progress=False, runner=r)
     d = res.data
-    masses = np.array([r.veh.mbs.GetObjectParameter(r.veh.bodies[b], "physicsMass")
+    masses = np.array([r.veh.mbs.GetObjectParameter(r.veh.bodies[b], "mass")
                        for b in r.body_ids])
     momentum = np.einsum("b,tbi->ti", masses, d["velocity"])
     ground = d["contact_force_global"][:, KINDS.index("ground")].sum(1)  # (n, 3)
