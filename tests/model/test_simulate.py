@@ -150,3 +150,19 @@ def test_lagged_force_predictor_stability(omega_h):
     undamped oscillation never grows up to omega h = 1.35; with x + h v only it grows."""
     assert _lagged_oscillator(omega_h, second_order=True) <= 1.0 + 1e-6
     assert _lagged_oscillator(omega_h, second_order=False) > 1.05
+
+
+def test_wheels_do_not_chatter_at_rest():
+    """Reference: while the vehicle settles (no drive, t < settle_time) nothing drives a wheel
+    about its axle back and forth at the step rate, so its spin may change direction only
+    now and then. A lagged friction damper the step cannot resolve reverses it every other
+    step (idler: 36 % of the steps, before the regularisation floor of ContactModel)."""
+    params = with_changes(P, simulation__output_dt=P.simulation.dt)
+    r = Runner(params)
+    res = run(params, t_end=0.06, progress=False, runner=r)
+    t = res.data["time"]
+    rows = [r.body_ids.index(b) for b in r.wheel_ids if b not in (3, 13)]  # not sprockets
+    wz = res.data["angular_velocity_body"][t > 0.03][:, rows, 2]
+    d = np.diff(wz, axis=0)
+    reversals = (np.sign(d[1:]) != np.sign(d[:-1])).mean(axis=0)
+    assert reversals.max() < 0.15, reversals.round(2)

@@ -85,6 +85,12 @@ class ContactModel:
         radii = [0.0, params.idler.radius] + [params.rollers.radius] * nr + [
             params.carrier.radius]
         self.wheel_radius = np.array(radii)
+        masses = [params.sprocket.mass, params.idler.mass] + [params.rollers.mass] * nr + [
+            params.carrier.mass]
+        # mass of a solid disc's rim against tangential pushes, I / r^2 = m / 2 (kg)
+        self.wheel_rim_mass = 0.5 * np.array(masses)
+        self.link_mass = link_props.mass
+        self._dt = 0.0
         kind = [0, 3] + [1] * nr + [2]  # 0 sprocket, 1 rollers, 2 carrier, 3 idler
         self.wheel_kind = np.array(kind)
         self.kind_index = np.array([KINDS.index(k) for k in ("sprocket", "rollers", "carrier",
@@ -98,9 +104,17 @@ class ContactModel:
         self.sprocket_half_width = params.sprocket.width / 2 + g.rail_center_z
 
     # ------------------------------------------------------------------------------------
-    def evaluate(self, links: BodyStates, wheels: BodyStates) -> ContactForces:
+    def evaluate(self, links: BodyStates, wheels: BodyStates, dt: float = 0.0
+                 ) -> ContactForces:
         """Contact forces for link states (2n: right chain, left chain) and wheel states (20),
-        all global. Both sides are evaluated together (arrays (2, n, ...))."""
+        all global. Both sides are evaluated together (arrays (2, n, ...)).
+
+        ``dt`` (s): the step over which the forces will be held (0: none). The friction's
+        regularisation speed is then raised where needed to keep the lagged friction stable:
+        below it friction is a damper mu F_n / v_reg, which an explicit step of dt resolves
+        only while mu F_n dt / (v_reg m) <= 1 (m the pair's effective mass), so
+        v_reg >= mu F_n dt / m. Without this floor the wheels chattered about their axles."""
+        self._dt = dt
         n = self.n
         L = BodyStates(*(a.reshape((2, n) + a.shape[1:]) for a in (links.R, links.A, links.v,
                                                                       links.w)))
@@ -136,9 +150,11 @@ class ContactModel:
         ex = _flat_unit(A[..., 0])[:, None]
         ez = _flat_unit(A[..., 2])[:, None]
         slip = np.stack([np.sum(v * ex, -1), np.sum(v * ez, -1)], -1)
+        v_reg = self._stable_regularisation(c.ground.friction_longitudinal * fn.sum(1),
+                                            self.link_mass)
         ft = law.coulomb(slip, fn, np.array([c.ground.friction_longitudinal,
                                               c.ground.friction_lateral]),
-                         c.friction_regularisation)
+                         v_reg[:, None, None])
         f = ft[..., :1] * ex + ft[..., 1:] * ez
         f[..., 1] += fn
         k = KINDS.index("ground")
@@ -189,7 +205,14 @@ class ContactModel:
             ddot = np.sum(v_rel * n_g, -1)
             fn = law.kelvin_voigt(delta[hit], ddot, k_rail, d_rail)
             vt = v_rel - ddot[:, None] * n_g
-            ft = law.coulomb(vt, fn, c.wheel.friction, c.friction_regularisation)
+            # the link sees its pair's damper, a wheel's rim the sum over all its pairs
+            w_id = si[p] * self.n_side + wj[p]
+            on_wheel = np.bincount(w_id, fn, minlength=2 * self.n_side)[w_id]
+            v_reg = np.maximum(
+                self._stable_regularisation(c.wheel.friction * fn, self.link_mass),
+                self._stable_regularisation(c.wheel.friction * on_wheel,
+                                            self.wheel_rim_mass[wj[p]]))
+            ft = law.coulomb(vt, fn, c.wheel.friction, v_reg[:, None])
             f = -fn[:, None] * n_g + ft  # on the link
             self._accumulate(per_kind, moment, wf, wt, si[p], li[p], wj[p], kinds[p], f, r_l,
                              r_w)
@@ -248,6 +271,14 @@ class ContactModel:
         np.add.at(moment[k], (si, li), _cross(r_l, f))
         np.add.at(wf, (si, wj), -f)
         np.add.at(wt, (si, wj), -_cross(r_w, f))
+
+    def _stable_regularisation(self, friction_bound: np.ndarray, mass: np.ndarray | float
+                               ) -> np.ndarray:
+        """Regularisation speed (m/s) per pair: the parameter's, raised to mu F_n dt / m
+        (``friction_bound`` = mu F_n in N, ``mass`` kg) so that the lagged friction damper is
+        resolved by the step (see :meth:`evaluate`)."""
+        v0 = self.p.contact.friction_regularisation
+        return np.maximum(v0, friction_bound * (self._dt / mass))
 
     def _accumulate(self, per_kind, moment, wf, wt, si, li, wj, kinds, f, r_l, r_w) -> None:
         """Add pair forces f (m, 3) on links (arms r_l) and their reactions on wheels (r_w)."""

@@ -29,7 +29,8 @@ def coulomb(slip: np.ndarray, normal_force: np.ndarray, mu: np.ndarray | float,
     """Regularised Coulomb friction force (..., k) opposing the slip velocity (..., k).
 
     |F| = mu F_n |v| / v_reg below v_reg (viscous), mu F_n above; ``mu`` may be (k,) for
-    anisotropic friction (each component scaled by its coefficient).
+    anisotropic friction (each component scaled by its coefficient); ``v_reg`` (m/s) a scalar
+    or an array broadcasting against slip[..., :1].
     """
     speed = np.linalg.norm(slip, axis=-1, keepdims=True)
     return -np.asarray(mu) * normal_force[..., None] * slip / np.maximum(speed, v_reg)

@@ -155,10 +155,11 @@ class Runner:
         R, ep, v, ept = self.states(predict)
         return BodyStates(R, rotation_from_ep(ep), v, omega_global(ep, ept))
 
-    def apply_contact(self, s: BodyStates):
-        """Evaluate the contact forces for the (predicted) states ``s`` and set the loads."""
+    def apply_contact(self, s: BodyStates, dt: float = 0.0):
+        """Evaluate the contact forces for the (predicted) states ``s``, to be held for the
+        step ``dt`` s, and set the loads."""
         t0 = time.perf_counter()
-        cf = self.contact.evaluate(s.take(self.rows_links), s.take(self.rows_wheels))
+        cf = self.contact.evaluate(s.take(self.rows_links), s.take(self.rows_wheels), dt)
         np.maximum(self.peak, np.sqrt(np.sum(cf.per_kind**2, -1)), out=self.peak)
         t1 = time.perf_counter()
         self.timing["contact"] += t1 - t0
@@ -250,7 +251,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
             r.peak[:] = 0.0
             r.timing["record"] += time.perf_counter() - t0
         set_drive(r.veh, t + h)  # the constraint holds at the end of the step
-        r.applied = r.apply_contact(s)
+        r.applied = r.apply_contact(s, h)
         state["step"] = k + 1
         if bar is not None and k % 200 == 0:
             bar.update(min(200, steps - bar.n))
