@@ -63,16 +63,31 @@ def test_link_50_travels_the_loop(full):
     assert 1.0 < t[np.argmax(fs > 0)] < 1.4
 
 
-@pytest.mark.xfail(strict=True, reason="2026-12-14: the carrier's and the idler's impacts on link "
-                   "50 (68 and 57 kN) exceed its sprocket engagement (49 kN at 1.27 s); over "
-                   "all links sprocket and idler are of one size (median peaks 47 / 54 kN). "
-                   "The paper finds the sprocket's the largest. Open in the vehicle issue.")
 def test_largest_contact_force_on_link_50_is_the_sprockets(full):
+    """The paper's statement for link 50 (MODEL.md section 11, Fig. 8), peaks over every step.
+
+    Link 50 is one realisation: its impact peaks are chaotic (a change of Newton's tolerance
+    moved them by up to 20 %), so this can flip with any change of the numerics; the robust
+    counterpart is the next test."""
     _, _, s = full
     peaks = s["reference_link_peak_contact_force"]
     wheel_kinds = ("sprocket", "rollers", "carrier", "idler")
     largest = max(wheel_kinds, key=lambda k: peaks[k]["force_N"])
     assert largest == "sprocket", {k: round(peaks[k]["force_N"]) for k in wheel_kinds}
+
+
+@pytest.mark.xfail(strict=True, reason="2026-12-14: over the 84 links the sprocket gives the "
+                   "largest wheel force for 20 links, the idler for 39, the carrier for 25 "
+                   "(median peaks idler 53, sprocket 47 kN): in this model sprocket and "
+                   "idler engagements are of one size. Open in the vehicle issue.")
+def test_sprocket_gives_most_links_their_largest_wheel_force(full):
+    """The paper's statement as a property of the chain rather than of one link: every link
+    runs the same loop, so the sprocket should win for most of them."""
+    r, res, _ = full
+    peaks = res.data["contact_force_peak"].max(axis=0)  # (kinds, links)
+    wheel = [KINDS.index(k) for k in ("sprocket", "rollers", "carrier", "idler")]
+    wins = np.argmax(peaks[wheel], axis=0) == 0
+    assert wins.mean() > 0.5, f"sprocket largest for {wins.sum()} of {wins.size} links"
 
 
 @pytest.mark.xfail(strict=True, reason="2026-12-14: in the symmetric straight run the links' "
