@@ -69,13 +69,13 @@ def bench_vehicle(t_end: float, halving_t_end: float) -> dict:
            "completed": res.completed, "wall_s": round(res.wall_s, 2),
            "contact_s": round(res.contact_s, 2),
            # reading the states from Exudyn and setting the loads
-           "coupling_s": round(res.timing["state"] + res.timing["loads"], 2),
+           "coupling_s": round(res.coupling_s, 2),
            "record_s": round(res.timing["record"], 2),
            "solver_s": round(res.solver_s, 2),
            "wall_s_per_simulated_s": round(res.wall_s / sim_t, 2),
            "contact_share": round(res.contact_s / res.wall_s, 3),
-           "contact_and_coupling_share": round(
-               (res.contact_s + res.timing["state"] + res.timing["loads"]) / res.wall_s, 3),
+           "contact_and_coupling_share": round((res.contact_s + res.coupling_s) / res.wall_s,
+                                               3),
            "final_chassis_velocity_mps": s["final_chassis_velocity_mps"]}
     halving = {}
     for dt in (params.simulation.dt, params.simulation.dt / 2):

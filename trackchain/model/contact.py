@@ -90,7 +90,6 @@ class ContactModel:
         # mass of a solid disc's rim against tangential pushes, I / r^2 = m / 2 (kg)
         self.wheel_rim_mass = 0.5 * np.array(masses)
         self.link_mass = link_props.mass
-        self._dt = 0.0
         kind = [0, 3] + [1] * nr + [2]  # 0 sprocket, 1 rollers, 2 carrier, 3 idler
         self.wheel_kind = np.array(kind)
         self.kind_index = np.array([KINDS.index(k) for k in ("sprocket", "rollers", "carrier",
@@ -114,7 +113,6 @@ class ContactModel:
         below it friction is a damper mu F_n / v_reg, which an explicit step of dt resolves
         only while mu F_n dt / (v_reg m) <= 1 (m the pair's effective mass), so
         v_reg >= mu F_n dt / m. Without this floor the wheels chattered about their axles."""
-        self._dt = dt
         n = self.n
         L = BodyStates(*(a.reshape((2, n) + a.shape[1:]) for a in (links.R, links.A, links.v,
                                                                       links.w)))
@@ -125,8 +123,8 @@ class ContactModel:
         moment = np.zeros((len(KINDS), 2, n, 3))
         wf = np.zeros((2, ns, 3))
         wt = np.zeros((2, ns, 3))
-        self._ground(L, per_kind, moment)
-        self._rails(L, W, per_kind, moment, wf, wt)
+        self._ground(L, per_kind, moment, dt)
+        self._rails(L, W, per_kind, moment, wf, wt, dt)
         self._sprocket(L, W, per_kind, moment, wf, wt)
         per_kind = per_kind.reshape(len(KINDS), 2 * n, 3)
         moment = moment.reshape(len(KINDS), 2 * n, 3)
@@ -134,7 +132,7 @@ class ContactModel:
                              wf.reshape(-1, 3), wt.reshape(-1, 3), links.R)
 
     # ------------------------------------------------------------------------------------
-    def _ground(self, L: BodyStates, per_kind, moment) -> None:
+    def _ground(self, L: BodyStates, per_kind, moment, dt: float) -> None:
         """Nine grouser points of every link within reach of the ground (Y = 0)."""
         c = self.p.contact
         reach = np.linalg.norm(self.ground_pts, axis=1).max()
@@ -151,7 +149,7 @@ class ContactModel:
         ez = _flat_unit(A[..., 2])[:, None]
         slip = np.stack([np.sum(v * ex, -1), np.sum(v * ez, -1)], -1)
         v_reg = self._stable_regularisation(c.ground.friction_longitudinal * fn.sum(1),
-                                            self.link_mass)
+                                            self.link_mass, dt)
         ft = law.coulomb(slip, fn, np.array([c.ground.friction_longitudinal,
                                               c.ground.friction_lateral]),
                          v_reg[:, None, None])
@@ -161,7 +159,8 @@ class ContactModel:
         per_kind[k, si, li] = f.sum(1)
         moment[k, si, li] = _cross(r, f).sum(1)
 
-    def _rails(self, L: BodyStates, W: BodyStates, per_kind, moment, wf, wt) -> None:
+    def _rails(self, L: BodyStates, W: BodyStates, per_kind, moment, wf, wt, dt: float
+               ) -> None:
         """Idler, rollers and carrier on both rails of every link, surface and edge contact.
 
         The wheel's stiffness and damping are those of the link-wheel pair (the paper states one
@@ -179,13 +178,9 @@ class ContactModel:
             return
         si, li, wi = np.nonzero(near)
         wj = wi + 1  # wheel index within the side (0 is the sprocket)
-        A = L.A[si, li]
-        Rl, vl, wl = L.R[si, li], L.v[si, li], L.w[si, li]
-        Rw, vw, ww = W.R[si, wj], W.v[si, wj], W.w[si, wj]
         clp = cl[si, li, wi]
-        ax = np.einsum("mji,mj->mi", A, W.A[si, wj][:, :, 2])  # wheel axis in link frame
+        ax = np.einsum("mji,mj->mi", L.A[si, li], W.A[si, wj][:, :, 2])  # wheel axis, link
         radius = radius_w[wi]
-        kinds = self.wheel_kind[wj]
         # both rails at once: pair p on rail r is row r * m + p
         m = len(si)
         zr = np.repeat(self.rail_z, m)
@@ -196,26 +191,28 @@ class ContactModel:
         hit = np.nonzero(delta > 0)[0]
         if len(hit):
             p = hit % m  # the pair of each touching rail
-            Ah = A[p]
+            sp, lp, wp = si[p], li[p], wj[p]
+            Ah = L.A[sp, lp]
             q3 = np.concatenate([q[hit], zr[hit, None]], -1) - self.com
             r_l = np.einsum("mij,mj->mi", Ah, q3)  # CoM -> contact point, global
-            r_w = Rl[p] + r_l - Rw[p]
-            v_rel = (vl[p] + _cross(wl[p], r_l)) - (vw[p] + _cross(ww[p], r_w))
+            r_w = L.R[sp, lp] + r_l - W.R[sp, wp]
+            v_rel = (L.v[sp, lp] + _cross(L.w[sp, lp], r_l)) - (W.v[sp, wp] + _cross(
+                W.w[sp, wp], r_w))
             n_g = np.einsum("mij,mj->mi", Ah[:, :, :2], nrm[hit])  # rail -> wheel, global
             ddot = np.sum(v_rel * n_g, -1)
             fn = law.kelvin_voigt(delta[hit], ddot, k_rail, d_rail)
             vt = v_rel - ddot[:, None] * n_g
             # the link sees its pair's damper, a wheel's rim the sum over all its pairs
-            w_id = si[p] * self.n_side + wj[p]
+            w_id = sp * self.n_side + wp
             on_wheel = np.bincount(w_id, fn, minlength=2 * self.n_side)[w_id]
             v_reg = np.maximum(
-                self._stable_regularisation(c.wheel.friction * fn, self.link_mass),
+                self._stable_regularisation(c.wheel.friction * fn, self.link_mass, dt),
                 self._stable_regularisation(c.wheel.friction * on_wheel,
-                                            self.wheel_rim_mass[wj[p]]))
+                                            self.wheel_rim_mass[wp], dt))
             ft = law.coulomb(vt, fn, c.wheel.friction, v_reg[:, None])
             f = -fn[:, None] * n_g + ft  # on the link
-            self._accumulate(per_kind, moment, wf, wt, si[p], li[p], wj[p], kinds[p], f, r_l,
-                             r_w)
+            self._accumulate(per_kind, moment, wf, wt, sp, lp, wp,
+                             self.kind_index[self.wheel_kind[wp]], f, r_l, r_w)
         near_stop = np.abs(clp[:, 1] - self.rail_top - radius) < 0.02
         self._side_stop(L, W, si, li, wj, clp, near_stop, per_kind, moment, wf, wt)
 
@@ -243,7 +240,8 @@ class ContactModel:
         ddot = -np.einsum("mi,mki->mk", v_rel, n_g)
         fn = law.kelvin_voigt(delta, ddot, c.wheel.stiffness, c.wheel.damping)
         f = (fn[..., None] * n_g).sum(1)  # on the link
-        self._accumulate(per_kind, moment, wf, wt, si, li, wj, self.wheel_kind[wj], f, rl, rw)
+        self._accumulate(per_kind, moment, wf, wt, si, li, wj, KINDS.index("sprocket"), f, rl,
+                         rw)
         cl = np.einsum("mji,mj->mi", L.A[si, li], W.R[si, 0] - L.R[si, li]) + self.com
         near_stop = np.abs(rho[si, li] - self.R_sprocket) < 2 * self.bushing
         self._side_stop(L, W, si, li, wj, cl, near_stop, per_kind, moment, wf, wt)
@@ -266,23 +264,20 @@ class ContactModel:
         mag = ss.stiffness * pen + ss.damping * zdot * (pen != 0)
         mag = np.where(pen * mag > 0, mag, 0.0)  # never pulling
         f = -mag[:, None] * ez
-        k = KINDS.index("side_stop")
-        np.add.at(per_kind[k], (si, li), f)
-        np.add.at(moment[k], (si, li), _cross(r_l, f))
-        np.add.at(wf, (si, wj), -f)
-        np.add.at(wt, (si, wj), -_cross(r_w, f))
+        self._accumulate(per_kind, moment, wf, wt, si, li, wj, KINDS.index("side_stop"), f,
+                         r_l, r_w)
 
-    def _stable_regularisation(self, friction_bound: np.ndarray, mass: np.ndarray | float
-                               ) -> np.ndarray:
+    def _stable_regularisation(self, friction_bound: np.ndarray, mass: np.ndarray | float,
+                               dt: float) -> np.ndarray:
         """Regularisation speed (m/s) per pair: the parameter's, raised to mu F_n dt / m
-        (``friction_bound`` = mu F_n in N, ``mass`` kg) so that the lagged friction damper is
-        resolved by the step (see :meth:`evaluate`)."""
+        (``friction_bound`` = mu F_n in N, ``mass`` kg, ``dt`` s) so that the lagged friction
+        damper is resolved by the step (see :meth:`evaluate`)."""
         v0 = self.p.contact.friction_regularisation
-        return np.maximum(v0, friction_bound * (self._dt / mass))
+        return np.maximum(v0, friction_bound * (dt / mass))
 
-    def _accumulate(self, per_kind, moment, wf, wt, si, li, wj, kinds, f, r_l, r_w) -> None:
-        """Add pair forces f (m, 3) on links (arms r_l) and their reactions on wheels (r_w)."""
-        k = self.kind_index[kinds]
+    def _accumulate(self, per_kind, moment, wf, wt, si, li, wj, k, f, r_l, r_w) -> None:
+        """Add pair forces f (m, 3) of the contact kinds k (KINDS indices, per pair or one) on
+        links (arms r_l) and their reactions on wheels (arms r_w)."""
         np.add.at(per_kind, (k, si, li), f)
         np.add.at(moment, (k, si, li), _cross(r_l, f))
         np.add.at(wf, (si, wj), -f)

@@ -77,6 +77,11 @@ class RunResult:
         return self.timing["contact"]
 
     @property
+    def coupling_s(self) -> float:
+        """Wall seconds reading the states from Exudyn and setting the loads."""
+        return self.timing["state"] + self.timing["loads"]
+
+    @property
     def solver_s(self) -> float:
         """Wall seconds in Exudyn's solver: the run less the timed pre-step work (it keeps
         the small untimed rest: setting the drive, the finiteness check, the progress bar)."""
@@ -87,6 +92,8 @@ class Runner:
     """Holds the vehicle, the contact model and the index maps used every step."""
 
     def __init__(self, params: Params, vehicle: Vehicle | None = None) -> None:
+        import exudyn as exu
+
         self.params = params
         self.veh = vehicle or build_vehicle(params)
         self.mbs = self.veh.mbs
@@ -98,6 +105,9 @@ class Runner:
         self.body_ids = self.veh.body_numbers()  # 2 ... 106
         idx = np.array([self.mbs.GetNodeODE2Index(self.veh.nodes[b]) for b in self.body_ids])
         self.coord = idx[:, None] + np.arange(7)
+        # reference coordinates of every body (constant), added to the current displacements
+        self.q_ref = self.mbs.systemData.GetODE2Coordinates(
+            exu.ConfigurationType.Reference)[self.coord]
         pos = {b: i for i, b in enumerate(self.body_ids)}
         self.rows_links = np.array([pos[b] for b in self.link_ids])
         self.rows_wheels = np.array([pos[b] for b in self.wheel_ids])
@@ -108,7 +118,6 @@ class Runner:
                            for j in self.joint_ids]
         self.joint_data = self._joint_data()
         self.timing = {"state": 0.0, "contact": 0.0, "loads": 0.0, "record": 0.0}
-        self._q_ref = None  # reference coordinates (constant), read at the first state
         self._loaded = np.ones(len(self.loads), bool)  # loads last set to a non-zero value
         n_l, n_w = len(self.link_ids), len(self.wheel_ids)
         # largest |force| (kinds, links) N of every step since the last record
@@ -142,9 +151,7 @@ class Runner:
         import exudyn as exu
 
         sd = self.mbs.systemData
-        if self._q_ref is None:
-            self._q_ref = sd.GetODE2Coordinates(exu.ConfigurationType.Reference)[self.coord]
-        q = sd.GetODE2Coordinates(exu.ConfigurationType.Current)[self.coord] + self._q_ref
+        q = sd.GetODE2Coordinates(exu.ConfigurationType.Current)[self.coord] + self.q_ref
         qt = sd.GetODE2Coordinates_t(exu.ConfigurationType.Current)[self.coord]
         if predict:
             qtt = sd.GetODE2Coordinates_tt(exu.ConfigurationType.Current)[self.coord]
@@ -329,7 +336,7 @@ def summarise(runner: Runner, res: RunResult) -> dict:
         "dt": (float(t[-1]) / max(steps - 1, 1)) if len(t) else None,
         "wall_s": res.wall_s,
         "contact_s": res.contact_s,
-        "coupling_s": res.timing["state"] + res.timing["loads"],
+        "coupling_s": res.coupling_s,
         "record_s": res.timing["record"],
         "solver_s": res.solver_s,
         "wall_s_per_simulated_s": res.wall_s / max(float(t[-1]) if len(t) else 1e-9, 1e-9),
