@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from trackchain.model.assembly import wheel_numbers
 from trackchain.model.contact import KINDS
 from trackchain.model.simulate import Runner, rotation_from_ep, run
 from trackchain.params import load_params, with_changes
@@ -161,7 +162,8 @@ def test_wheels_do_not_chatter_at_rest():
     r = Runner(params)
     res = run(params, t_end=0.06, progress=False, runner=r)
     t = res.data["time"]
-    rows = [r.body_ids.index(b) for b in r.wheel_ids if b not in (3, 13)]  # not sprockets
+    sprockets = [wheel_numbers(s)["sprocket"][0] for s in ("right", "left")]  # driven
+    rows = [r.body_ids.index(b) for b in r.wheel_ids if b not in sprockets]
     wz = res.data["angular_velocity_body"][t > 0.03][:, rows, 2]
     d = np.diff(wz, axis=0)
     reversals = (np.sign(d[1:]) != np.sign(d[:-1])).mean(axis=0)
