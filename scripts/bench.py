@@ -57,13 +57,12 @@ def bench_vehicle(t_end: float, halving_t_end: float) -> dict:
     """Wall time of a vehicle run and the step-halving comparison."""
     import numpy as np
 
-    from trackchain.model.contact import KINDS
-    from trackchain.model.simulate import Runner, run, summarise
+    from trackchain.model.simulate import run
+    from trackchain.postproc.run_summary import run_summary
 
     params = load_params()
-    r = Runner(params)
-    res = run(params, t_end=t_end, progress=False, runner=r)
-    s = summarise(r, res)
+    res = run(params, t_end=t_end, progress=False)
+    s = run_summary(res.record, res.steps, res.wall_s, res.timing)
     sim_t = max(s["t_end"], 1e-9)
     out = {"t_end_s": s["t_end"], "dt_s": params.simulation.dt, "steps": res.steps,
            "completed": res.completed, "wall_s": round(res.wall_s, 2),
@@ -79,23 +78,22 @@ def bench_vehicle(t_end: float, halving_t_end: float) -> dict:
            "final_chassis_velocity_mps": s["final_chassis_velocity_mps"]}
     halving = {}
     for dt in (params.simulation.dt, params.simulation.dt / 2):
-        rr = Runner(params)
-        rh = run(params, t_end=halving_t_end, dt=dt, progress=False, runner=rr)
-        d = rh.data
-        ch, l50 = rr.body_ids.index(2), rr.body_ids.index(50)
-        t = d["time"]
-        peaks = d["contact_force_peak"].max(axis=0)  # (kind, link), over every step
+        rec = run(params, t_end=halving_t_end, dt=dt, progress=False).record
+        ch = rec.body_row(2)
+        l50 = rec.body_row(params.track.reference_link)
+        t = rec.time
+        peaks = rec.contact.force_peak.max(axis=0)  # (kind, link), over every step
         sel = t > params.drive.ramp_time
         halving[f"{dt:g}"] = {
-            "completed": rh.completed,
-            "chassis_acceleration_mps2": float(np.polyfit(t[sel], d["velocity"][sel, ch, 0],
-                                                          1)[0]),
-            "link50_position_m": d["position"][:, l50].tolist()[::100],
+            "completed": rec.info.completed,
+            "chassis_acceleration_mps2": float(np.polyfit(
+                t[sel], rec.bodies.velocity[sel, ch, 0], 1)[0]),
+            "link50_position_m": rec.bodies.position[:, l50].tolist()[::100],
             # impact peaks converge in distribution, not link by link (the impacts are
             # chaotic): the median over the links that met each kind
             "median_link_peak_contact_force_N": {
                 k: float(np.median(peaks[j][peaks[j] > 0])) if (peaks[j] > 0).any() else 0.0
-                for j, k in enumerate(KINDS)},
+                for j, k in enumerate(rec.kinds)},
         }
     a, b = list(halving.values())
     diff = np.abs(np.array(a["link50_position_m"]) - np.array(b["link50_position_m"])).max()

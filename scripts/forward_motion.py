@@ -12,14 +12,17 @@ import json
 import sys
 from collections.abc import Sequence
 
+from trackchain.errors import InputError
 from trackchain.jobs import (
     checked_params,
     default_out,
     figures_job,
     postprocess_job,
+    prepare_run_dir,
     simulate_job,
 )
-from trackchain.params import ParameterError, load_params
+from trackchain.params import load_params
+from trackchain.topology import Topology
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -29,22 +32,29 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--links", default="rigid", help="link model: rigid")
     ap.add_argument("--t-end", type=float, default=None, help="simulated time, s")
     ap.add_argument("--dt", type=float, default=None, help="time step, s")
-    ap.add_argument("--out", default=None, help="output directory")
+    ap.add_argument("--out", default=None, help="run folder (default: "
+                    "./results/forward_motion-<timestamp>)")
+    ap.add_argument("--force", action="store_true", help="replace the run in an existing "
+                    "run folder")
     ap.add_argument("--link", type=int, default=50, help="link for the figures")
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument("--no-postprocess", action="store_true", help="skip the post-processing")
     args = ap.parse_args(argv)
+    out = args.out or default_out("forward_motion")
     try:
         params = checked_params(load_params(args.config), args.t_end, args.dt, args.links)
-    except ParameterError as exc:
+        Topology.of(params).check_link(args.link)
+        if not args.force:
+            prepare_run_dir(out, False)  # refuse an existing run before any work
+    except InputError as exc:
         print(f"forward_motion: bad input: {exc}", file=sys.stderr)
         return 2
-    out = args.out or default_out("forward_motion")
-    summary = simulate_job(params, out, progress=not args.no_progress)
+    progress = not args.no_progress
+    summary = simulate_job(params, out, progress=progress, force=args.force)
     if summary["completed"] and not args.no_postprocess:
-        post = postprocess_job(out, args.link, force=True)
+        post = postprocess_job(out, args.link, force=True, progress=progress)
         summary["postprocess"] = post["elements"]
-    paths = figures_job(out, args.link)
+    paths = figures_job(out, args.link, progress=progress)
     print(json.dumps(summary, indent=2))
     print(f"written: {out}/results.h5, summary.json, postproc files and {len(paths)} figures")
     return 0 if summary["completed"] else 1

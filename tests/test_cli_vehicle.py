@@ -38,9 +38,9 @@ def test_simulate_writes_results_and_summary(run_dir):
         assert key in s
     assert s["max_constraint_residual"] < 1e-8
     r = read_results(run_dir / "results.h5")
-    assert r["bodies/position"].shape[1:] == (105, 3)
-    assert list(r["bodies/number"]) == list(range(2, 107))
-    assert r["attrs"]["completed"]
+    assert r.bodies.position.shape[1:] == (105, 3)
+    assert list(r.bodies.number) == list(range(2, 107))
+    assert r.info.completed
 
 
 def test_figures(run_dir, capsys):
@@ -78,4 +78,4 @@ def test_failed_run_exits_1_and_keeps_its_results(tmp_path, capsys):
     s = json.loads((out / "summary.json").read_text())
     assert not s["completed"]
     r = read_results(out / "results.h5")
-    assert not r["attrs"]["completed"] and len(r["time"]) >= 1
+    assert not r.info.completed and len(r.time) >= 1

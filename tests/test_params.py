@@ -7,7 +7,6 @@ import pytest
 
 from trackchain.fe_link.link import paper_reference
 from trackchain.params import (
-    LinkGeometry,
     ParameterError,
     default_config_path,
     load_params,
@@ -52,7 +51,7 @@ def test_unknown_key_is_refused(tmp_path):
 ])
 def test_out_of_range_geometry_is_refused(field, value, match):
     with pytest.raises(ParameterError, match=match):
-        with_changes(LinkGeometry(), **{field: value})
+        with_changes(load_params().link.geometry, **{field: value})
 
 
 def test_wrong_type_is_refused(tmp_path):
@@ -89,6 +88,6 @@ def test_unknown_mesh_name():
 
 
 def test_parameters_are_frozen():
-    g = LinkGeometry()
+    g = load_params().link.geometry
     with pytest.raises(AttributeError):
         g.pitch = 0.2  # type: ignore[misc]

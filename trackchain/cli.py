@@ -1,7 +1,7 @@
-"""The ``trackchain`` command line (INTERFACE.md).
+"""The ``trackchain`` command line (docs/cli.md).
 
-Exit status: 0 success, 2 bad input (the message names the parameter and what is allowed),
-1 failed computation.
+Exit status: 0 success, 2 bad input (one line naming the parameter or file and what is
+allowed or wrong), 1 failed computation (the message says when and why).
 """
 
 from __future__ import annotations
@@ -13,14 +13,54 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from trackchain.params import MESH_NAMES, ParameterError, load_params
+import trackchain
+from trackchain.errors import InputError
+from trackchain.params import MESH_NAMES, load_params, to_toml
+
+
+class _Help(argparse.HelpFormatter):
+    """Shows an option's default once, and only where it has one (not None, not a flag)."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if "%(default)" in text or "default:" in text or action.default in (
+                None, False, argparse.SUPPRESS) or not action.option_strings:
+            return text
+        return text + " (default: %(default)s)"
+
+
+def _parser(sub, name: str, help_: str) -> argparse.ArgumentParser:
+    return sub.add_parser(name, help=help_, description=help_, formatter_class=_Help)
+
+
+def _add_config(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", default=None, metavar="F",
+                   help="parameter file (TOML), an overlay on the packaged paper vehicle: keys "
+                   "it omits keep the packaged values (default: none, the paper vehicle)")
+
+
+def _add_progress(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _add_params(sub) -> None:
+    p = _parser(sub, "params", "print the fully resolved parameter file (TOML)")
+    _add_config(p)
+    p.set_defaults(func=cmd_params)
+
+
+def cmd_params(args: argparse.Namespace) -> int:
+    """``trackchain params``: the packaged paper vehicle overlaid by --config, as TOML."""
+    source = args.config or "the packaged paper vehicle"
+    header = (f"trackchain {trackchain.__version__} parameters: {source}, fully resolved\n"
+              "SI units (m, kg, s, N, Pa); loads back to identical parameters")
+    sys.stdout.write(to_toml(load_params(args.config), header))
+    return 0
 
 
 def _add_modes(sub) -> None:
-    p = sub.add_parser("modes", help="free-free modes of the finite element track link",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("--config", default=None,
-                   help="parameter file (TOML); default: the packaged paper vehicle")
+    p = _parser(sub, "modes", "free-free modes of the finite element track link")
+    _add_config(p)
     p.add_argument("--mesh", default="paper", help=f"mesh resolution: {'|'.join(MESH_NAMES)}")
     p.add_argument("--n", type=int, default=10, help="number of elastic modes (1-100)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -67,9 +107,8 @@ def format_modes_table(s: dict) -> str:
 
 def _vehicle_parser(sub, name: str, help_: str):
     """A subcommand with the vehicle's common options (--config, --links)."""
-    p = sub.add_parser(name, help=help_, formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("--config", default=None,
-                   help="parameter file (TOML); default: the packaged paper vehicle")
+    p = _parser(sub, name, help_)
+    _add_config(p)
     p.add_argument("--links", default="rigid", help="link model: rigid (ffrf: not yet)")
     return p
 
@@ -95,26 +134,34 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def _add_simulate(sub) -> None:
+    sim = load_params().simulation
     p = _vehicle_parser(sub, "simulate", "run the vehicle (default: the paper's forward motion)")
-    p.add_argument("--t-end", type=float, default=None,
-                   help="simulated time, s (default: [simulation] t_end of the config, 3 s)")
-    p.add_argument("--dt", type=float, default=None,
-                   help="time step, s (default: [simulation] dt of the config)")
-    p.add_argument("--out", default=None, help="output directory "
+    p.add_argument("--t-end", type=float, default=None, metavar="T",
+                   help=f"simulated time, s (default: [simulation] t_end of the parameter "
+                   f"file, {sim.t_end:g} s for the paper vehicle)")
+    p.add_argument("--dt", type=float, default=None, metavar="H",
+                   help=f"time step, s (default: [simulation] dt of the parameter file, "
+                   f"{sim.dt:g} s for the paper vehicle)")
+    p.add_argument("--out", default=None, metavar="DIR", help="run folder "
                    "(default: ./results/simulate-<timestamp>)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--force", action="store_true", help="replace the run in an existing run "
+                   "folder (its post-processing and figures are removed)")
+    _add_progress(p)
     p.set_defaults(func=cmd_simulate)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """``trackchain simulate``: results.h5 and summary.json; exit 1 if the run failed."""
-    from trackchain.jobs import checked_params, default_out, simulate_job
+    from trackchain.jobs import checked_params, default_out, prepare_run_dir, simulate_job
 
     params = checked_params(load_params(args.config), args.t_end, args.dt, args.links)
     out = args.out or default_out("simulate")
-    summary = simulate_job(params, out, progress=not args.no_progress)
-    print(json.dumps({k: summary[k] for k in ("completed", "message", "t_end", "wall_s",
-                                              "final_chassis_velocity_mps")}, indent=2))
+    if not args.force:
+        prepare_run_dir(out, False)  # refuse an existing run before building anything
+    summary = simulate_job(params, out, progress=not args.no_progress, force=args.force)
+    print(json.dumps({k: summary[k] for k in ("run_id", "completed", "message", "t_end",
+                                              "wall_s", "final_chassis_velocity_mps")},
+                     indent=2))
     if not summary["completed"]:
         print(f"trackchain simulate: {summary['message']} (results up to then in {out})",
               file=sys.stderr)
@@ -123,36 +170,39 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _add_postprocess(sub) -> None:
-    p = sub.add_parser("postprocess", help="reactions, modal forces, modal response and "
-                       "stresses from DIR/results.h5",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("dir", help="run directory holding results.h5")
-    p.add_argument("--link", type=int, default=50, help="link number (23-106)")
-    p.add_argument("--modes", type=int, default=10, help="elastic modes (1-10)")
+    p = _parser(sub, "postprocess", "reactions, modal forces, modal response and stresses "
+                "from DIR/results.h5")
+    p.add_argument("dir", help="run folder holding results.h5")
+    p.add_argument("--link", type=int, default=50, help="link number (a right- or left-chain "
+                   "link, 23-106 for the paper vehicle)")
+    p.add_argument("--modes", type=int, default=10, help="elastic modes (1-10, Table II)")
     p.add_argument("--force", action="store_true", help="overwrite existing postproc files")
+    _add_progress(p)
     p.set_defaults(func=cmd_postprocess)
 
 
 def cmd_postprocess(args: argparse.Namespace) -> int:
     from trackchain.jobs import postprocess_job
 
-    s = postprocess_job(args.dir, args.link, args.modes, args.force)
+    s = postprocess_job(args.dir, args.link, args.modes, args.force,
+                        progress=not args.no_progress)
     print(json.dumps(s["elements"], indent=2))
     return 0
 
 
 def _add_figures(sub) -> None:
-    p = sub.add_parser("figures", help="the paper's figures from the files in DIR",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    p.add_argument("dir", help="run directory holding results.h5")
-    p.add_argument("--link", type=int, default=50, help="link number (23-106)")
+    p = _parser(sub, "figures", "the paper's figures from the files in DIR")
+    p.add_argument("dir", help="run folder holding results.h5 (and postproc.h5)")
+    p.add_argument("--link", type=int, default=50, help="link number (23-106 for the paper "
+                   "vehicle)")
+    _add_progress(p)
     p.set_defaults(func=cmd_figures)
 
 
 def cmd_figures(args: argparse.Namespace) -> int:
     from trackchain.jobs import figures_job
 
-    paths = figures_job(args.dir, args.link)
+    paths = figures_job(args.dir, args.link, progress=not args.no_progress)
     print("\n".join(str(p) for p in paths))
     return 0
 
@@ -160,7 +210,10 @@ def cmd_figures(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="trackchain", description="Vibration and dynamic stress of track chains.")
+    parser.add_argument("--version", action="version",
+                        version=f"trackchain {trackchain.__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
+    _add_params(sub)
     _add_modes(sub)
     _add_info(sub)
     _add_simulate(sub)
@@ -174,7 +227,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except ParameterError as exc:
+    except InputError as exc:
         print(f"trackchain {args.command}: bad input: {exc}", file=sys.stderr)
         return 2
 

@@ -1,16 +1,22 @@
-"""Whole jobs shared by the command line and the scripts: simulate to a directory, figures."""
+"""Whole jobs shared by the command line and the scripts: simulate into a run folder,
+post-process, draw the figures. Each checks its inputs before any long computation."""
 
 from __future__ import annotations
 
 import time
 from pathlib import Path
 
+from trackchain.errors import FileFormatError, InputError
 from trackchain.io.files import write_json
 from trackchain.params import ParameterError, Params, with_changes
 
+RESULTS, SUMMARY = "results.h5", "summary.json"
+POSTPROC, POSTPROC_SUMMARY = "postproc.h5", "postproc_summary.json"
+FIGURES = "figures"
+
 
 def default_out(command: str) -> Path:
-    """``./results/<command>-<timestamp>`` (INTERFACE.md)."""
+    """``./results/<command>-<timestamp>``."""
     return Path("results") / f"{command}-{time.strftime('%Y%m%d-%H%M%S')}"
 
 
@@ -33,134 +39,118 @@ def checked_params(params: Params, t_end: float | None, dt: float | None,
     return params
 
 
-def simulate_job(params: Params, out_dir: str | Path, progress: bool = True) -> dict:
+def derived_files(run_dir: Path) -> list[Path]:
+    """The files of a run folder computed from its results.h5 (post-processing, figures)."""
+    out = [run_dir / POSTPROC, run_dir / POSTPROC_SUMMARY, *run_dir.glob("static_*.vtu")]
+    return [p for p in out if p.exists()] + sorted((run_dir / FIGURES).glob("*.png"))
+
+
+def prepare_run_dir(out_dir: str | Path, force: bool) -> Path:
+    """The run folder, refused if it exists and is not empty unless ``force``; with
+    ``force`` the old run's results and the files derived from them are removed."""
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"out = {str(out)!r}: exists and is not a folder")
+    if out.is_dir() and any(out.iterdir()):
+        if not force:
+            raise InputError(f"out = {str(out)!r}: the run folder exists; pass --force to "
+                             "replace its run (its post-processing and figures are removed)")
+        for p in [out / RESULTS, out / SUMMARY, *derived_files(out)]:
+            p.unlink(missing_ok=True)
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def simulate_job(params: Params, out_dir: str | Path, progress: bool = True,
+                 force: bool = False) -> dict:
     """Run the vehicle, write ``results.h5`` and ``summary.json`` (also after a failure)."""
     from trackchain.io.results import write_results
-    from trackchain.model.contact import KINDS
     from trackchain.model.layout import build_layout
-    from trackchain.model.simulate import Runner, run, summarise
+    from trackchain.model.simulate import run
+    from trackchain.postproc.run_summary import run_summary
 
     build_layout(params)  # refuse a chain that cannot wrap before building anything
-    out = Path(out_dir)
-    runner = Runner(params)
-    res = run(params, progress=progress, runner=runner)
-    summary = summarise(runner, res)
-    write_results(out / "results.h5", res.data, params=params, body_numbers=runner.body_ids,
-                  joint_numbers=runner.joint_ids, link_numbers=runner.link_ids, kinds=KINDS,
-                  joint_data=runner.joint_data,
-                  attrs={"completed": res.completed, "message": res.message, "links": "rigid",
-                         "link_center_of_mass_m": runner.veh.link_props.center_of_mass,
-                         "link_inertia_kgm2": runner.veh.link_props.inertia,
-                         "link_mass_kg": runner.veh.link_props.mass})
-    write_json(out / "summary.json", summary)
+    out = prepare_run_dir(out_dir, force)
+    res = run(params, progress=progress)
+    summary = run_summary(res.record, res.steps, res.wall_s, res.timing)
+    write_results(out / RESULTS, res.record)
+    write_json(out / SUMMARY, summary)
     return summary
 
 
-def _read_run(run_dir: Path, link: int) -> dict:
-    """The results of a run directory; a bad link number or an unreadable file is bad input."""
+def _read_run(run_dir: Path, link: int):
+    """The run record of a run folder; a bad link number or file is bad input."""
     from trackchain.io.results import read_results
 
-    if not (23 <= link <= 106):
-        raise ParameterError(f"link = {link}: must be a link number in [23, 106]")
-    try:
-        return read_results(run_dir / "results.h5")
-    except (FileNotFoundError, ValueError) as exc:
-        raise ParameterError(str(exc)) from exc
-
-
-def figures_job(run_dir: str | Path, link: int = 50) -> list[Path]:
-    """The paper's vehicle figures from ``run_dir/results.h5`` into ``run_dir/figures``."""
-    from trackchain.visuals.vehicle import vehicle_figures
-
-    run_dir = Path(run_dir)
-    res = _read_run(run_dir, link)
-    paths = vehicle_figures(res, run_dir / "figures", link)
-    pp_file = run_dir / "postproc.h5"
-    if pp_file.is_file():
-        from trackchain.fe_link.link import build_link
-        from trackchain.io.results import read_postproc
-        from trackchain.postproc.pipeline import load_params_from
-        from trackchain.visuals.postproc import postproc_figures
-
-        pp = read_postproc(pp_file)
-        mesh = build_link(load_params_from(res).link, "paper").mesh
-        paths += postproc_figures(pp, run_dir / "figures", mesh.centroids())
-        paths += _snapshot_figures(run_dir, mesh, pp)
-    return paths
-
-
-def _snapshot_figures(run_dir: Path, mesh, pp: dict) -> list[Path]:
-    """Fig. 21 and 22 from the static snapshot VTU files."""
-    import json
-
-    from trackchain.io.vtu import read_cell_field
-    from trackchain.visuals.link import draw_element_field
-
-    snaps = json.loads(pp["attrs"]["summary_json"]).get("static_snapshots", {})
-    paths = []
-    for fig, kind in (("fig21", "sprocket"), ("fig22", "idler")):
-        if kind not in snaps:
-            continue
-        vm = read_cell_field(run_dir / snaps[kind]["vtu"], "von_mises")
-        title = (f"{fig.replace('fig', 'Fig. ')}: static von Mises, pin ends clamped, largest "
-                 f"{kind} force ({snaps[kind]['force_N'] / 1e3:.1f} kN, "
-                 f"t = {snaps[kind]['time_s']:.3f} s)")
-        paths.append(draw_element_field(
-            mesh, vm, run_dir / "figures" / f"{fig}_static_{kind}.png", title))
-    return paths
-    return paths
+    rec = read_results(run_dir / RESULTS)
+    rec.topology.check_link(link)
+    return rec
 
 
 def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
-                    force: bool = False) -> dict:
+                    force: bool = False, progress: bool = False) -> dict:
     """``postproc.h5`` and ``postproc_summary.json`` in ``run_dir`` from its results.h5."""
     from trackchain.io.results import write_postproc
-    from trackchain.postproc.pipeline import postprocess_link, summary
+    from trackchain.postproc.pipeline import (
+        postprocess_link,
+        snapshot_summary,
+        summary,
+        to_record,
+    )
 
     run_dir = Path(run_dir)
-    targets = [run_dir / "postproc.h5", run_dir / "postproc_summary.json"]
+    targets = [run_dir / POSTPROC, run_dir / POSTPROC_SUMMARY]
     if not force and any(p.exists() for p in targets):
-        raise ParameterError(f"{targets[0].parent}: postproc files exist; pass --force to "
-                             "overwrite them")
-    res = _read_run(run_dir, link)
-    missing = [k for k in ("joints/multipliers", "joints/body0", "contact/moment_global",
-                           "bodies/angular_acceleration_body") if k not in res]
-    if missing:
-        raise ParameterError(f"{run_dir / 'results.h5'}: missing dataset {missing[0]} "
-                             "(written by an older trackchain? run simulate again)")
-    post = postprocess_link(res, link, n_modes, all_links=True)
-    s = summary(post)
-    s["static_snapshots"] = static_snapshots(res, link, run_dir)
-    write_postproc(targets[0], post, s)
+        raise InputError(f"{run_dir}: postproc files exist; pass --force to overwrite them")
+    rec = _read_run(run_dir, link)
+    post = postprocess_link(rec, link, n_modes, all_links=True, progress=progress)
+    s = {"run_id": rec.info.run_id, **summary(post),
+         "static_snapshots": snapshot_summary(post)}
+    write_postproc(targets[0], to_record(post, rec.info.run_id, s))
     write_json(targets[1], s)
+    _write_snapshots_vtu(run_dir, rec.params, {k: v[3] for k, v in post.snapshots.items()})
     return s
 
 
-def static_snapshots(res: dict, link: int, run_dir: Path) -> dict:
-    """Clamped FE snapshots at the instants of the largest sprocket and idler contact force on
-    ``link`` (the paper's t = 1.2 s and 2.4 s): VTU files and their peak von Mises."""
-    import numpy as np
-
+def _write_snapshots_vtu(run_dir: Path, params: Params, von_mises: dict) -> None:
+    """The clamped static snapshots as VTU files for ParaView (``static_<kind>.vtu``, cell
+    field ``von_mises`` Pa); their stresses are also in postproc.h5 (``snapshots/``)."""
     from trackchain.fe_link.link import build_link
     from trackchain.io.vtu import write_mesh_vtu
-    from trackchain.kinematics import rotation_from_ep
-    from trackchain.postproc.modal_forces import KIND_SETS
-    from trackchain.postproc.pipeline import load_params_from
-    from trackchain.postproc.static_fe import clamped_static_von_mises
 
-    fe = build_link(load_params_from(res).link, "paper")
-    kinds = [k.decode() for k in res["contact/kinds"]]
-    li = list(res["contact/link_number"]).index(link)
-    row = list(res["bodies/number"]).index(link)
-    out = {}
-    for kind in ("sprocket", "idler"):
-        k = kinds.index(kind)
-        F = res["contact/force_global"][:, k, li]
-        i = int(np.argmax(np.linalg.norm(F, axis=1)))
-        A = rotation_from_ep(res["bodies/euler_parameters"][i, row])
-        Fb, Mb = A.T @ F[i], A.T @ res["contact/moment_global"][i, k, li]
-        vm = clamped_static_von_mises(fe, KIND_SETS[kind], Fb, Mb)
-        write_mesh_vtu(run_dir / f"static_{kind}.vtu", fe.mesh, cell_fields={"von_mises": vm})
-        out[kind] = {"time_s": float(res["time"][i]), "force_N": float(np.linalg.norm(F[i])),
-                     "peak_von_mises_Pa": float(vm.max()), "vtu": f"static_{kind}.vtu"}
-    return out
+    mesh = build_link(params.link, "paper").mesh
+    for kind, vm in von_mises.items():
+        write_mesh_vtu(run_dir / f"static_{kind}.vtu", mesh, cell_fields={"von_mises": vm})
+
+
+def figures_job(run_dir: str | Path, link: int = 50, progress: bool = False) -> list[Path]:
+    """The paper's figures from ``run_dir``'s results.h5 (and postproc.h5 if there, which
+    must come from the same run) into ``run_dir/figures``."""
+    from trackchain.visuals.vehicle import vehicle_figures
+
+    run_dir = Path(run_dir)
+    rec = _read_run(run_dir, link)
+    pp = None
+    if (run_dir / POSTPROC).is_file():
+        from trackchain.io.results import read_postproc
+
+        pp = read_postproc(run_dir / POSTPROC)
+        if pp.info.run_id != rec.info.run_id:
+            raise FileFormatError(
+                f"{run_dir / POSTPROC}: computed from run {pp.info.run_id}, but "
+                f"{RESULTS} holds run {rec.info.run_id}; run postprocess --force")
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(desc="figures", unit="fig")
+    paths = vehicle_figures(rec, run_dir / FIGURES, link, bar)
+    if pp is not None:
+        from trackchain.fe_link.link import build_link
+        from trackchain.visuals.postproc import postproc_figures
+
+        mesh = build_link(rec.params.link, "paper").mesh
+        paths += postproc_figures(pp, run_dir / FIGURES, mesh, bar)
+    if bar is not None:
+        bar.close()
+    return paths

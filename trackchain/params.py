@@ -1,9 +1,12 @@
 """Model parameters: one TOML file mirrored by frozen, validated dataclasses.
 
-The packaged file ``trackchain/data/paper_vehicle.toml`` holds the paper's vehicle. A user file
-passed with ``--config`` must have the same layout; unknown keys and non-physical values raise
-:class:`ParameterError`, whose message names the parameter (dotted TOML path) and the allowed
-range. Validation happens here, before any meshing or assembly.
+The packaged file ``trackchain/data/paper_vehicle.toml`` (the paper's vehicle) is the only
+source of default values: no dataclass field has one. A user file passed with ``--config`` is
+an overlay on it: its keys replace the packaged values, the keys it leaves out keep them.
+Unknown keys and non-physical values raise :class:`ParameterError`, whose message names the
+parameter (dotted TOML path) and the allowed range. Validation happens here, before any
+meshing or assembly. :func:`to_toml` writes a parameter set back as a complete file that loads
+to identical parameters.
 
 Units are SI throughout (m, kg, s, N, Pa).
 """
@@ -11,19 +14,21 @@ Units are SI throughout (m, kg, s, N, Pa).
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 import tomllib
 import typing
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any, ClassVar
 
+from trackchain.errors import ParameterError
+
 MESH_NAMES = ("coarse", "paper", "fine")
 
-
-class ParameterError(ValueError):
-    """A parameter is missing, unknown or outside its allowed range."""
+__all__ = ["MESH_NAMES", "ParameterError", "Params", "load_params", "params_from_dict",
+           "to_toml", "with_changes", "default_config_path"]
 
 
 def _positive(name: str, value: float) -> None:
@@ -54,8 +59,8 @@ def _require(cond: bool, message: str) -> None:
 class LinkMaterial:
     """Linear elastic steel; the density follows from the link mass and the meshed volume."""
 
-    youngs_modulus: float = 210e9  # Pa
-    poisson_ratio: float = 0.3
+    youngs_modulus: float  # Pa
+    poisson_ratio: float
 
     def __post_init__(self) -> None:
         _positive("link.material.youngs_modulus", self.youngs_modulus)
@@ -71,25 +76,25 @@ class LinkGeometry:
     x = -pitch/2 and x = +pitch/2, y = 0.
     """
 
-    pitch: float = 0.175
-    width: float = 0.500
-    plate_length: float = 0.1989
-    plate_thickness: float = 0.014
-    grouser_count: int = 3
-    grouser_spacing: float = 0.066
-    grouser_height: float = 0.022
-    grouser_thickness: float = 0.018
-    pin_height: float = 0.040
-    rail_top: float = 0.045
-    rail_center_z: float = 0.105
-    rail_width: float = 0.045
-    rail_offset: float = 0.020
-    boss_half_size: float = 0.028
-    rear_bore_radius: float = 0.020
-    front_bore_radius: float = 0.0165
-    bushing_radius: float = 0.030
-    rail_window_height: float = 0.0
-    ground_point_inset: float = 0.0
+    pitch: float
+    width: float
+    plate_length: float
+    plate_thickness: float
+    grouser_count: int
+    grouser_spacing: float
+    grouser_height: float
+    grouser_thickness: float
+    pin_height: float
+    rail_top: float
+    rail_center_z: float
+    rail_width: float
+    rail_offset: float
+    boss_half_size: float
+    rear_bore_radius: float
+    front_bore_radius: float
+    bushing_radius: float
+    rail_window_height: float
+    ground_point_inset: float
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -150,7 +155,7 @@ class MeshResolution:
     """Target element edge length and the number of radial element layers around each bore."""
 
     element_size: float
-    radial_layers: int = 2
+    radial_layers: int
 
     def __post_init__(self) -> None:
         _in_range("link.mesh.*.element_size", self.element_size, 1e-3, 0.1)
@@ -163,10 +168,10 @@ class MeshResolution:
 class LinkMesh:
     """Mesh resolutions and the hex8 stiffness formulation (``standard`` or ``incompatible``)."""
 
-    coarse: MeshResolution = MeshResolution(0.035, 1)
-    paper: MeshResolution = MeshResolution(0.019, 1)
-    fine: MeshResolution = MeshResolution(0.008, 2)
-    formulation: str = "incompatible"
+    coarse: MeshResolution
+    paper: MeshResolution
+    fine: MeshResolution
+    formulation: str
 
     def __post_init__(self) -> None:
         allowed = ("standard", "incompatible")
@@ -182,10 +187,10 @@ class LinkMesh:
 
 @dataclass(frozen=True)
 class Link:
-    mass: float = 18.7  # kg (paper)
-    geometry: LinkGeometry = field(default_factory=LinkGeometry)
-    material: LinkMaterial = field(default_factory=LinkMaterial)
-    mesh: LinkMesh = field(default_factory=LinkMesh)
+    mass: float  # kg (paper)
+    geometry: LinkGeometry
+    material: LinkMaterial
+    mesh: LinkMesh
 
     def __post_init__(self) -> None:
         _positive("link.mass", self.mass)
@@ -204,11 +209,11 @@ def _check_positive_fields(obj: Any, prefix: str, skip: tuple[str, ...] = ()) ->
 class Chassis:
     """Rigid chassis: mass kg, centroidal inertia kg m^2 about X (roll), Y (yaw), Z (pitch)."""
 
-    mass: float = 9000.0
-    inertia_roll: float = 5400.0
-    inertia_yaw: float = 13500.0
-    inertia_pitch: float = 10300.0
-    height_above_sprocket: float = 0.35  # m, chassis centre of mass above the sprocket axis
+    mass: float
+    inertia_roll: float
+    inertia_yaw: float
+    inertia_pitch: float
+    height_above_sprocket: float  # m, chassis centre of mass above the sprocket axis
 
     def __post_init__(self) -> None:
         _check_positive_fields(self, "chassis")
@@ -218,21 +223,19 @@ class Chassis:
 class Track:
     """The two chains: links per chain, gauge (m, between chain centre planes), phase."""
 
-    links_per_chain: int = 42
-    gauge: float = 2.0
-    reference_link: int = 50
-    reference_sprocket_time: float = 1.2  # s, when the reference link meets the sprocket
-    sag: float = 0.02  # m, mid-span sag of the top run either side of the carrier roller
+    links_per_chain: int
+    gauge: float
+    reference_link: int
+    reference_sprocket_time: float  # s, when the reference link meets the sprocket
+    sag: float  # m, mid-span sag of the top run either side of the carrier roller
 
     def __post_init__(self) -> None:
         _require(isinstance(self.links_per_chain, int) and 6 <= self.links_per_chain <= 400,
                  f"track.links_per_chain = {self.links_per_chain!r}: must be an integer in "
                  "[6, 400]")
         _positive("track.gauge", self.gauge)
-        first, last = 23, 22 + self.links_per_chain
-        _require(isinstance(self.reference_link, int) and first <= self.reference_link <= last,
-                 f"track.reference_link = {self.reference_link!r}: must be a right-chain link "
-                 f"number in [{first}, {last}]")
+        _require(isinstance(self.reference_link, int),
+                 f"track.reference_link = {self.reference_link!r}: must be an integer")
         _in_range("track.reference_sprocket_time", self.reference_sprocket_time, 0.0, 1e3)
         _in_range("track.sag", self.sag, 0.0, 0.2)
 
@@ -242,12 +245,12 @@ class Sprocket:
     """Rear drive sprocket. Pin pitch radius R = pitch / (2 sin(2 pi / teeth)) (hunting tooth:
     consecutive pins seat in every other tooth)."""
 
-    teeth: int = 21
-    mass: float = 120.0
-    width: float = 0.15
-    tooth_height: float = 0.030  # m, tooth tip above the pin pitch circle
-    flank_angle_deg: float = 25.0  # flank inclination from the radial direction
-    seat_clearance: float = 0.001  # m, seat radius minus bushing radius
+    teeth: int
+    mass: float
+    width: float
+    tooth_height: float  # m, tooth tip above the pin pitch circle
+    flank_angle_deg: float  # flank inclination from the radial direction
+    seat_clearance: float  # m, seat radius minus bushing radius
 
     def __post_init__(self) -> None:
         _require(isinstance(self.teeth, int) and 3 <= self.teeth <= 99,
@@ -266,9 +269,9 @@ class _Wheel:
     """A wheel: rail contact radius m, mass kg, width m (a solid disc for its inertia)."""
 
     section: ClassVar[str] = "wheel"
-    radius: float = 0.1
-    mass: float = 10.0
-    width: float = 0.1
+    radius: float
+    mass: float
+    width: float
 
     def __post_init__(self) -> None:
         _check_positive_fields(self, self.section)
@@ -277,10 +280,10 @@ class _Wheel:
 @dataclass(frozen=True)
 class Rollers(_Wheel):
     section: ClassVar[str] = "rollers"
-    radius: float = 0.10
-    mass: float = 25.0
-    width: float = 0.15
-    count: int = 7
+    radius: float
+    mass: float
+    width: float
+    count: int
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -291,17 +294,17 @@ class Rollers(_Wheel):
 @dataclass(frozen=True)
 class Idler(_Wheel):
     section: ClassVar[str] = "idler"
-    radius: float = 0.25
-    mass: float = 100.0
-    width: float = 0.15
+    radius: float
+    mass: float
+    width: float
 
 
 @dataclass(frozen=True)
 class Carrier(_Wheel):
     section: ClassVar[str] = "carrier"
-    radius: float = 0.08
-    mass: float = 15.0
-    width: float = 0.12
+    radius: float
+    mass: float
+    width: float
 
 
 @dataclass(frozen=True)
@@ -320,10 +323,10 @@ class PenaltyContact:
 
 @dataclass(frozen=True)
 class GroundContact:
-    stiffness: float = 1e7
-    damping: float = 5e3
-    friction_longitudinal: float = 0.1
-    friction_lateral: float = 0.01
+    stiffness: float
+    damping: float
+    friction_longitudinal: float
+    friction_lateral: float
 
     def __post_init__(self) -> None:
         _positive("contact.ground.stiffness", self.stiffness)
@@ -334,9 +337,9 @@ class GroundContact:
 
 @dataclass(frozen=True)
 class SideStop:
-    clearance: float = 0.005
-    stiffness: float = 1e7
-    damping: float = 1e3
+    clearance: float
+    stiffness: float
+    damping: float
 
     def __post_init__(self) -> None:
         _in_range("contact.side_stop.clearance", self.clearance, 0.0, 0.1)
@@ -346,10 +349,10 @@ class SideStop:
 
 @dataclass(frozen=True)
 class Contact:
-    wheel: PenaltyContact = PenaltyContact(1e8, 1e4, 0.1)
-    ground: GroundContact = field(default_factory=GroundContact)
-    side_stop: SideStop = field(default_factory=SideStop)
-    friction_regularisation: float = 0.01  # m/s, Coulomb friction is linear below this slip
+    wheel: PenaltyContact
+    ground: GroundContact
+    side_stop: SideStop
+    friction_regularisation: float  # m/s, Coulomb friction is linear below this slip
 
     def __post_init__(self) -> None:
         _positive("contact.friction_regularisation", self.friction_regularisation)
@@ -365,9 +368,9 @@ class CutJoint:
     two axes is held with k s^2 / 4 (1.9e6 N m/rad for the defaults).
     """
 
-    stiffness: float = 1.3e8
-    damping: float = 3.0e5
-    pin_end_spacing: float = 0.24  # m
+    stiffness: float
+    damping: float
+    pin_end_spacing: float  # m
 
     def __post_init__(self) -> None:
         _check_positive_fields(self, "cut_joint")
@@ -377,8 +380,8 @@ class CutJoint:
 class Drive:
     """Sprocket speed relative to the chassis, rad/s, reached by a smooth ramp (0: a step)."""
 
-    speed: float = 10.0
-    ramp_time: float = 0.1
+    speed: float
+    ramp_time: float
 
     def __post_init__(self) -> None:
         _in_range("drive.speed", self.speed, -100.0, 100.0)
@@ -387,12 +390,12 @@ class Drive:
 
 @dataclass(frozen=True)
 class Simulation:
-    t_end: float = 3.5
-    dt: float = 2.5e-4
-    output_dt: float = 1e-3
-    spectral_radius: float = 0.8
-    settle_time: float = 0.1  # s, drive held at zero while the vehicle settles
-    newton_tolerance: float = 1e-7  # Newton's relative residual tolerance per step
+    t_end: float
+    dt: float
+    output_dt: float
+    spectral_radius: float
+    settle_time: float  # s, drive held at zero while the vehicle settles
+    newton_tolerance: float  # Newton's relative residual tolerance per step
 
     def __post_init__(self) -> None:
         _in_range("simulation.t_end", self.t_end, 0.0, 1e4, open_lo=True)
@@ -407,37 +410,48 @@ class Simulation:
 class Params:
     """The whole parameter set (one TOML file)."""
 
-    name: str = "unnamed"
-    link: Link = field(default_factory=Link)
-    chassis: Chassis = field(default_factory=Chassis)
-    track: Track = field(default_factory=Track)
-    sprocket: Sprocket = field(default_factory=Sprocket)
-    idler: Idler = field(default_factory=Idler)
-    rollers: Rollers = field(default_factory=Rollers)
-    carrier: Carrier = field(default_factory=Carrier)
-    contact: Contact = field(default_factory=Contact)
-    cut_joint: CutJoint = field(default_factory=CutJoint)
-    drive: Drive = field(default_factory=Drive)
-    simulation: Simulation = field(default_factory=Simulation)
+    name: str
+    link: Link
+    chassis: Chassis
+    track: Track
+    sprocket: Sprocket
+    idler: Idler
+    rollers: Rollers
+    carrier: Carrier
+    contact: Contact
+    cut_joint: CutJoint
+    drive: Drive
+    simulation: Simulation
+
+    def __post_init__(self) -> None:
+        from trackchain.topology import Topology
+
+        right = Topology.of(self).links("right")
+        _require(right[0] <= self.track.reference_link <= right[-1],
+                 f"track.reference_link = {self.track.reference_link!r}: must be a right-chain "
+                 f"link number in [{right[0]}, {right[-1]}]")
 
 
 # --------------------------------------------------------------------------------------------
-# Loading
+# Loading and writing
 # --------------------------------------------------------------------------------------------
 def _build(cls: type, data: dict[str, Any], path: str) -> Any:
-    """Build dataclass ``cls`` from a TOML table, refusing unknown keys."""
+    """Build dataclass ``cls`` from a complete TOML table, refusing unknown and missing keys."""
     if not isinstance(data, dict):
         raise ParameterError(f"{path or 'file'}: must be a table, got {type(data).__name__}")
     hints = typing.get_type_hints(cls)
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(data) - names)
+    names = [f.name for f in dataclasses.fields(cls)]
+    where = f"{path}." if path else ""
+    unknown = sorted(set(data) - set(names))
     if unknown:
-        where = f"{path}." if path else ""
         raise ParameterError(f"unknown parameter {where}{unknown[0]} (known here: "
                              f"{', '.join(sorted(names))})")
+    missing = [n for n in names if n not in data]
+    if missing:
+        raise ParameterError(f"missing parameter {where}{missing[0]}")
     kwargs: dict[str, Any] = {}
     for key, value in data.items():
-        sub = f"{path}.{key}" if path else key
+        sub = f"{where}{key}"
         hint = hints[key]
         if dataclasses.is_dataclass(hint):
             kwargs[key] = _build(hint, value, sub)
@@ -452,9 +466,31 @@ def _build(cls: type, data: dict[str, Any], path: str) -> Any:
     return cls(**kwargs)
 
 
+def _overlay(base: dict[str, Any], user: dict[str, Any], path: str = "") -> dict[str, Any]:
+    """``base`` with the keys of ``user`` replaced, table by table (a new dict)."""
+    out = dict(base)
+    for key, value in user.items():
+        sub = f"{path}.{key}" if path else key
+        if isinstance(base.get(key), dict):
+            if not isinstance(value, dict):
+                raise ParameterError(f"{sub}: must be a table ([{sub}]), got "
+                                     f"{type(value).__name__}")
+            out[key] = _overlay(base[key], value, sub)
+        elif isinstance(value, dict) and key in base:
+            raise ParameterError(f"{sub}: is a value, not a table")
+        else:
+            out[key] = value
+    return out
+
+
 def params_from_dict(data: dict[str, Any]) -> Params:
-    """Validate a parameter set given as nested dicts (as ``dataclasses.asdict`` writes it)."""
+    """Validate a complete parameter set given as nested dicts (``dataclasses.asdict``)."""
     return _build(Params, data, "")
+
+
+def params_from_json(text: str) -> Params:
+    """The parameter set stored as JSON in a results file (validated again)."""
+    return params_from_dict(json.loads(text))
 
 
 def default_config_path() -> Path:
@@ -462,16 +498,55 @@ def default_config_path() -> Path:
     return Path(str(resources.files("trackchain") / "data" / "paper_vehicle.toml"))
 
 
-def load_params(path: str | Path | None = None) -> Params:
-    """Read and validate a parameter file (default: the paper's vehicle)."""
-    path = Path(path) if path is not None else default_config_path()
+def _read_toml(path: Path) -> dict[str, Any]:
     if not path.is_file():
         raise ParameterError(f"config = {str(path)!r}: no such file")
     try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
+        return tomllib.loads(path.read_text())
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ParameterError(f"config = {str(path)!r}: not valid TOML ({exc})") from exc
+
+
+def load_params(path: str | Path | None = None) -> Params:
+    """The packaged paper vehicle, overlaid by the parameter file ``path`` if given."""
+    data = _read_toml(default_config_path())
+    if path is not None:
+        data = _overlay(data, _read_toml(Path(path)))
     return _build(Params, data, "")
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        text = repr(value)  # shortest text that reads back to the same float
+        return text if any(c in text for c in ".en") else text + ".0"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, str):
+        return json.dumps(value)  # a TOML basic string
+    raise TypeError(f"no TOML form for {type(value).__name__}")
+
+
+def to_toml(params: Any, header: str = "") -> str:
+    """The complete parameter file of ``params`` as TOML text; :func:`load_params` of it gives
+    parameters equal to ``params``."""
+    lines = [f"# {line}" if line else "#" for line in header.splitlines()]
+
+    def table(obj: Any, path: str) -> None:
+        values = [f for f in dataclasses.fields(obj)
+                  if not dataclasses.is_dataclass(getattr(obj, f.name))]
+        subs = [f for f in dataclasses.fields(obj)
+                if dataclasses.is_dataclass(getattr(obj, f.name))]
+        if path and values:
+            lines.extend(["", f"[{path}]"])
+        for f in values:
+            lines.append(f"{f.name} = {_toml_value(getattr(obj, f.name))}")
+        for f in subs:
+            table(getattr(obj, f.name), f"{path}.{f.name}" if path else f.name)
+
+    table(params, "")
+    return "\n".join(lines).lstrip("\n") + "\n"
 
 
 def with_changes(params: Any, **changes: Any) -> Any:

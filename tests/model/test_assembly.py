@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 
 from trackchain.model import assembly
-from trackchain.model.assembly import build_vehicle, drive_speed, link_numbers, system_counts
+from trackchain.model.assembly import build_vehicle, drive_speed, system_counts
 from trackchain.params import ParameterError, load_params, with_changes
+from trackchain.topology import Topology
 
 P = load_params()
 
@@ -32,7 +33,7 @@ def test_numbering(vehicle):
     assert sorted(vehicle.nodes) == list(range(2, 107))
     assert sorted(vehicle.wheel_joints) == list(range(3, 23))
     assert sorted(vehicle.link_joints) == list(range(23, 64)) + list(range(65, 106))
-    assert link_numbers("left") == list(range(65, 107))
+    assert Topology.of(P).links("left") == list(range(65, 107))
 
 
 def _pin_positions(vehicle, body, local):
@@ -50,7 +51,7 @@ def test_initial_joint_residual_below_1e9(vehicle):
     p = P.link.geometry.pitch
     worst = 0.0
     for side in ("right", "left"):
-        nums = link_numbers(side)
+        nums = vehicle.topology.links(side)
         for a, b in zip(nums, nums[1:] + nums[:1]):  # includes the cut
             ra = _pin_positions(vehicle, a, [p / 2, 0, 0])
             rb = _pin_positions(vehicle, b, [-p / 2, 0, 0])

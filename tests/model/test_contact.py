@@ -9,9 +9,10 @@ wheel on a link: per link-wheel pair, shared by the two rails); side stops resto
 import numpy as np
 import pytest
 
-from trackchain.model.contact import KINDS, BodyStates
-from trackchain.model.simulate import Runner
+from trackchain.model.contact import BodyStates
+from trackchain.model.coupling import Runner
 from trackchain.params import load_params
+from trackchain.topology import CONTACT_KINDS as KINDS
 
 P = load_params()
 
@@ -62,7 +63,7 @@ def test_roller_penetration_gives_the_pairs_k_delta(runner):
     A, R = s.A[row], s.R[row]
     com = runner.veh.link_props.center_of_mass
     origin = R - A @ com
-    roller = runner.wheel_ids.index(5)  # the right chain's first lower roller
+    roller = runner.topology.wheel_bodies.index(runner.topology.wheels("right")["rollers"][0])
     Rw = s.R.copy()
     Rw[runner.rows_wheels, 1] += 0.5  # every wheel clear of the chains ...
     radius = P.rollers.radius

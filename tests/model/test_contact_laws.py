@@ -45,6 +45,52 @@ def test_coulomb_saturates_at_mu_fn():
     np.testing.assert_allclose(f, [-10.0, 0.0])
 
 
+@settings(max_examples=100)
+@given(st.floats(0, 2 * np.pi), st.floats(1.0, 1e3), st.floats(1.0, 1e5), st.floats(0.01, 1))
+def test_coulomb_isotropic_is_mu_fn_against_the_slip_above_v_reg(angle, factor, fn, mu):
+    """Above v_reg: F = -mu F_n v / |v| (antiparallel, magnitude mu F_n, any speed)."""
+    v_reg = 0.01
+    e = np.array([np.cos(angle), np.sin(angle)])
+    v = factor * v_reg * e
+    f = law.coulomb(v, np.array(fn), mu, v_reg)
+    np.testing.assert_allclose(np.linalg.norm(f), mu * fn, rtol=1e-12)
+    np.testing.assert_allclose(f, -mu * fn * e, rtol=1e-12, atol=1e-12 * mu * fn)
+
+
+@settings(max_examples=100)
+@given(st.floats(0, 2 * np.pi), st.floats(0.0, 1.0), st.floats(1.0, 1e5), st.floats(0.01, 1))
+def test_coulomb_is_viscous_below_v_reg(angle, frac, fn, mu):
+    """Below v_reg: F = -(mu F_n / v_reg) v, a linear damper reaching mu F_n at v_reg."""
+    v_reg = 0.01
+    v = frac * v_reg * np.array([np.cos(angle), np.sin(angle)])
+    f = law.coulomb(v, np.array(fn), mu, v_reg)
+    np.testing.assert_allclose(f, -(mu * fn / v_reg) * v, rtol=1e-12, atol=1e-12 * mu * fn)
+    half = law.coulomb(v / 2, np.array(fn), mu, v_reg)
+    np.testing.assert_allclose(half, f / 2, rtol=1e-12, atol=1e-12 * mu * fn)
+
+
+def test_coulomb_literal_values_isotropic_and_anisotropic():
+    """Hand-computed: F_n = 100 N, slip (3, 4) m/s (|v| = 5) and (0.003, 0.004) m/s
+    (|v| = 0.005 < v_reg = 0.01), mu = 0.2 or (0.1, 0.01) per component; broadcasting over
+    pairs with per-pair F_n and v_reg."""
+    fn = np.array(100.0)
+    fast, slow = np.array([3.0, 4.0]), np.array([0.003, 0.004])
+    np.testing.assert_allclose(law.coulomb(fast, fn, 0.2, 0.01), [-12.0, -16.0], rtol=1e-12)
+    np.testing.assert_allclose(law.coulomb(slow, fn, 0.2, 0.01), [-6.0, -8.0], rtol=1e-12)
+    mu = np.array([0.1, 0.01])  # longitudinal, lateral: each component its own coefficient
+    np.testing.assert_allclose(law.coulomb(fast, fn, mu, 0.01), [-6.0, -0.8], rtol=1e-12)
+    np.testing.assert_allclose(law.coulomb(slow, fn, mu, 0.01), [-3.0, -0.4], rtol=1e-12)
+    np.testing.assert_allclose(law.coulomb(np.array([0.0, -2.0]), fn, mu, 0.01), [0.0, 1.0],
+                               atol=1e-15)
+    slips = np.stack([fast, slow, -fast])  # (3, 2)
+    f = law.coulomb(slips, np.array([100.0, 100.0, 50.0]), mu, np.array([[0.01], [0.01],
+                                                                           [10.0]]))
+    np.testing.assert_allclose(f, [[-6.0, -0.8], [-3.0, -0.4], [1.5, 0.2]], rtol=1e-12)
+    # no slip, no force; no normal force, no friction
+    assert np.all(law.coulomb(np.zeros(2), fn, mu, 0.01) == 0)
+    assert np.all(law.coulomb(fast, np.array(0.0), mu, 0.01) == 0)
+
+
 @given(st.floats(-0.3, 0.3), st.floats(0.05, 0.3))
 def test_circle_on_segment_surface_and_edge(x, y):
     r, half, top = 0.1, 0.12, 0.0

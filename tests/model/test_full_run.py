@@ -8,9 +8,10 @@ mu = 0.1) and the steady speed omega R = 2.97 m/s (paper); the paper's account o
 import numpy as np
 import pytest
 
-from trackchain.model.contact import KINDS
-from trackchain.model.simulate import Runner, joint_residual, run, summarise
+from trackchain.model.simulate import run
 from trackchain.params import load_params
+from trackchain.postproc.run_summary import joint_residual, run_summary
+from trackchain.topology import CONTACT_KINDS as KINDS
 
 pytestmark = pytest.mark.slow
 P = load_params()
@@ -18,9 +19,8 @@ P = load_params()
 
 @pytest.fixture(scope="module")
 def full():
-    r = Runner(P)
-    res = run(P, progress=False, runner=r)
-    return r, res, summarise(r, res)
+    res = run(P, progress=False)
+    return res.record, res, run_summary(res.record, res.steps, res.wall_s, res.timing)
 
 
 def test_completes_and_approaches_the_steady_speed(full):
@@ -36,18 +36,19 @@ def test_acceleration_phase_is_slip_limited(full):
 
 
 def test_joints_hold_along_the_run(full):
-    r, res, _ = full
-    assert joint_residual(r, res.data).max() < 1e-6
+    rec, _, _ = full
+    assert joint_residual(rec).max() < 1e-6
 
 
 def test_link_50_travels_the_loop(full):
-    r, res, _ = full
-    d = res.data
-    t = d["time"]
-    i50, ch = r.body_ids.index(50), r.body_ids.index(2)
-    y = d["position"][:, i50, 1]
-    x_rel = d["position"][:, i50, 0] - d["position"][:, ch, 0]
-    lay = r.veh.layout
+    rec, _, _ = full
+    t = rec.time
+    i50, ch = rec.body_row(50), rec.body_row(2)
+    y = rec.bodies.position[:, i50, 1]
+    x_rel = rec.bodies.position[:, i50, 0] - rec.bodies.position[:, ch, 0]
+    from trackchain.model.layout import build_layout
+
+    lay = build_layout(P)
     on_ground = y < 0.06
     on_top = y > 0.5
     assert on_ground[(t > 0.5) & (t < 1.0)].all()  # ground run
@@ -58,8 +59,8 @@ def test_link_50_travels_the_loop(full):
     assert x_rel.max() > lay.idler[0] - lay.chassis[0] - 0.05
     # sprocket engagement near t = 1.2 s (paper)
     k = KINDS.index("sprocket")
-    lk = r.link_ids.index(50)
-    fs = np.linalg.norm(d["contact_force_global"][:, k, lk], axis=-1)
+    lk = rec.link_index(50)
+    fs = np.linalg.norm(rec.contact.force_global[:, k, lk], axis=-1)
     assert 1.0 < t[np.argmax(fs > 0)] < 1.4
 
 
@@ -83,8 +84,8 @@ def test_largest_contact_force_on_link_50_is_the_sprockets(full):
 def test_sprocket_gives_most_links_their_largest_wheel_force(full):
     """The paper's statement as a property of the chain rather than of one link: every link
     runs the same loop, so the sprocket should win for most of them."""
-    r, res, _ = full
-    peaks = res.data["contact_force_peak"].max(axis=0)  # (kinds, links)
+    rec, _, _ = full
+    peaks = rec.contact.force_peak.max(axis=0)  # (kinds, links)
     wheel = [KINDS.index(k) for k in ("sprocket", "rollers", "carrier", "idler")]
     wins = np.argmax(peaks[wheel], axis=0) == 0
     assert wins.mean() > 0.5, f"sprocket largest for {wins.sum()} of {wins.size} links"
@@ -95,9 +96,8 @@ def test_sprocket_gives_most_links_their_largest_wheel_force(full):
                    "side-stop clearance, so the side stops never act (the paper: at the "
                    "idler, t = 2.6 s). Open.")
 def test_side_stops_act_at_the_idler(full):
-    r, res, _ = full
-    d = res.data
-    lk = r.link_ids.index(50)
-    fz = d["contact_force_link"][:, KINDS.index("side_stop"), lk, 2]
-    t = d["time"]
+    rec, _, _ = full
+    lk = rec.link_index(50)
+    fz = rec.contact.force_link[:, KINDS.index("side_stop"), lk, 2]
+    t = rec.time
     assert np.abs(fz[(t > 2.4) & (t < 3.0)]).max() > 0

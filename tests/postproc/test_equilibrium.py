@@ -55,11 +55,11 @@ def test_nodal_forces_of_a_rigid_link_are_self_equilibrated(saved):
     fe = build_link(params.link, "coarse")
     u = fe.mesh.nodes - fe.props.center_of_mass
     rx = link_reactions(saved)
-    links = list(saved["contact/link_number"])
-    li, row = links.index(50), list(saved["bodies/number"]).index(50)
-    kinds = [k.decode() for k in saved["contact/kinds"]]
-    t = len(saved["time"]) - 1
-    A = rotation_from_ep(saved["bodies/euler_parameters"][t, row])
+    links = list(saved.contact.link_number)
+    li, row = links.index(50), list(saved.bodies.number).index(50)
+    kinds = saved.kinds
+    t = len(saved.time) - 1
+    A = rotation_from_ep(saved.bodies.euler_parameters[t, row])
     p = params.link.geometry.pitch
     f = np.zeros_like(u)
 
@@ -70,15 +70,15 @@ def test_nodal_forces_of_a_rigid_link_are_self_equilibrated(saved):
         f[idx] += distribute_wrench(u[idx], Fb, Mb - np.cross(c, Fb))
 
     for k, kind in enumerate(kinds):
-        spread(KIND_SETS[kind], saved["contact/force_global"][t, k, li],
-               saved["contact/moment_global"][t, k, li])
+        spread(KIND_SETS[kind], saved.contact.force_global[t, k, li],
+               saved.contact.moment_global[t, k, li])
     for end, x, F, M in (("rear_bore", -p / 2, rx.rear_force[t, li], rx.rear_moment[t, li]),
                          ("front_bore", p / 2, rx.front_force[t, li], rx.front_moment[t, li])):
         arm = A @ (np.array([x, 0, 0]) - fe.props.center_of_mass)
         spread(end, F, M + np.cross(arm, F))
-    w = saved["bodies/angular_velocity_body"][t, row]
-    al = saved["bodies/angular_acceleration_body"][t, row]
-    b = A.T @ saved["bodies/acceleration"][t, row]
+    w = saved.bodies.angular_velocity_body[t, row]
+    al = saved.bodies.angular_acceleration_body[t, row]
+    b = A.T @ saved.bodies.acceleration[t, row]
     g = A.T @ np.array([0.0, -9.81, 0.0])
     field = np.broadcast_to(g - b, u.shape) - np.cross(al, u) - np.cross(w, np.cross(w, u))
     f += (fe.M @ field.ravel()).reshape(-1, 3)
@@ -92,12 +92,12 @@ def test_chassis_carried_by_its_wheel_joints(saved):
     """The chassis has only its 20 wheel joints on it: m a = sum of their forces + m g exactly,
     and at rest those forces carry its weight."""
     params = load_params()
-    joints = list(saved["joints/number"])
+    joints = list(saved.joints.number)
     wheel = [joints.index(b) for b in range(3, 23)]
-    assert all(saved["joints/body0"][j] == 2 for j in wheel)  # the chassis is body 0
-    F = saved["joints/multipliers"][:, wheel, :3].sum(1)  # force on the chassis
+    assert all(saved.joints.body0[j] == 2 for j in wheel)  # the chassis is body 0
+    F = saved.joints.multipliers[:, wheel, :3].sum(1)  # force on the chassis
     m = params.chassis.mass
-    a = saved["bodies/acceleration"][:, list(saved["bodies/number"]).index(2)]
+    a = saved.bodies.acceleration[:, list(saved.bodies.number).index(2)]
     r = m * a - F - m * np.array([0, -9.81, 0])
     assert np.abs(r[1:]).max() < 1e-6 * np.abs(F).max()
     # the vertical load path: sum of the wheel-joint forces = weight + m a_y (settling)
@@ -110,19 +110,19 @@ def test_reactions_equal_exudyns_reported_joint_forces(saved):
     from trackchain.kinematics import rotation_from_ep
     from trackchain.postproc.reactions import joint_loads
 
-    rows = {b: i for i, b in enumerate(saved["bodies/number"])}
-    A = rotation_from_ep(saved["bodies/euler_parameters"])
-    A0 = A[:, [rows[b] for b in saved["joints/body0"]]]
-    A1 = A[:, [rows[b] for b in saved["joints/body1"]]]
-    F0, M0 = joint_loads(saved["joints/multipliers"], A0, A1, saved["joints/H0"][None],
-                         saved["joints/H1"][None])
-    B0 = A0 @ saved["joints/H0"][None]  # joint frame on body 0, global
+    rows = {b: i for i, b in enumerate(saved.bodies.number)}
+    A = rotation_from_ep(saved.bodies.euler_parameters)
+    A0 = A[:, [rows[b] for b in saved.joints.body0]]
+    A1 = A[:, [rows[b] for b in saved.joints.body1]]
+    F0, M0 = joint_loads(saved.joints.multipliers, A0, A1, saved.joints.H0[None],
+                         saved.joints.H1[None])
+    B0 = A0 @ saved.joints.H0[None]  # joint frame on body 0, global
     f_local = np.einsum("tjik,tji->tjk", B0, F0)
-    scale = np.abs(saved["joints/force_local"]).max()
-    np.testing.assert_allclose(f_local, saved["joints/force_local"], atol=1e-9 * scale)
+    scale = np.abs(saved.joints.force_local).max()
+    np.testing.assert_allclose(f_local, saved.joints.force_local, atol=1e-9 * scale)
     # and the link reactions are these forces: joint k acts on link k's front pin
     rx = link_reactions(saved)
-    joints = list(saved["joints/number"])
+    joints = list(saved.joints.number)
     for li, k in enumerate(rx.links):
         if k in joints:
             np.testing.assert_allclose(rx.front_force[:, li], F0[:, joints.index(k)])

@@ -14,8 +14,12 @@ P = load_params()
 
 
 @pytest.fixture(scope="module")
-def link():
-    fe = build_link(P.link, "coarse")
+def fe():
+    return build_link(P.link, "coarse")
+
+
+@pytest.fixture(scope="module")
+def link(fe):
     return ModalLink.from_fe(fe, link_modes(fe, 6))
 
 
@@ -56,3 +60,25 @@ def test_set_projector_equals_explicit_nodal_forces(link, set_name):
     Q = modal_forces(link, np.eye(3)[None], np.zeros((1, 3)), np.zeros((1, 3)),
                      np.zeros((1, 3)), {"x": (set_name, F[None], M[None])})["x"][0]
     np.testing.assert_allclose(Q, Q_explicit, rtol=1e-9, atol=1e-9 * np.abs(Q_explicit).max())
+
+
+def test_centrifugal_equals_explicit_nodal_field(fe, link):
+    """Eq. 35 against the explicit product Q = Phi^T M f, f_n = -w x (w x u_n) per node
+    (u_n = node - centre of mass, body frame), with the consistent mass: independent of the
+    cached bilinear projections (Pab, Pu) that ``modal_forces`` uses. Its sign is checked too:
+    the field points away from the spin axis (|w|^2 u - (w.u) w), so it is outward-radial."""
+    n_t = 5
+    rng = np.random.default_rng(3)
+    w = rng.normal(size=(n_t, 3)) * 30.0  # rad/s, body frame
+    A = np.stack([np.linalg.qr(rng.normal(size=(3, 3)))[0] for _ in range(n_t)])
+    acc, alpha = rng.normal(size=(n_t, 3)) * 10.0, rng.normal(size=(n_t, 3)) * 500.0
+    Q = modal_forces(link, A, acc, w, alpha, {})["centrifugal"]
+    u = fe.mesh.nodes - fe.props.center_of_mass
+    Phi = link.Phi
+    for t in range(n_t):
+        f = -np.cross(w[t], np.cross(w[t], u))  # (n, 3) per unit mass
+        radial = u - np.outer(u @ w[t], w[t]) / (w[t] @ w[t])
+        assert np.all(np.sum(f * radial, 1) >= -1e-12 * np.abs(f).max())  # outward
+        Q_ref = Phi.T @ (fe.M @ f.ravel())
+        assert np.abs(Q_ref).max() > 0
+        np.testing.assert_allclose(Q[t], Q_ref, rtol=1e-10, atol=1e-10 * np.abs(Q_ref).max())

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 from trackchain.cli import main
-from trackchain.io.results import read_results
+from trackchain.io.results import read_postproc, read_results
+from trackchain.io.vtu import read_cell_field
 from trackchain.jobs import checked_params, simulate_job
 from trackchain.params import load_params
 from trackchain.postproc.pipeline import postprocess_link
@@ -54,8 +55,13 @@ def test_postprocess_command(run_dir, capsys):
     assert {"fig20a_rear_joint_reaction.png", "fig25_node_displacement.png",
             "fig29_element_1354_max_shear.png", "ratio_map.png"} <= names
     assert len(names) == 8 + 9 + len(s["static_snapshots"])
-    for snap in s["static_snapshots"].values():
-        assert (run_dir / snap["vtu"]).is_file()
+    pp = read_postproc(run_dir / "postproc.h5")
+    assert list(pp.snapshots.kinds) == list(s["static_snapshots"]) == ["sprocket", "idler"]
+    for kind, vm in zip(pp.snapshots.kinds, pp.snapshots.von_mises):
+        # the snapshot's stresses live in postproc.h5; the VTU file is a ParaView export
+        np.testing.assert_array_equal(read_cell_field(run_dir / f"static_{kind}.vtu",
+                                                      "von_mises"), vm)
+        assert vm.max() == s["static_snapshots"][kind]["peak_von_mises_Pa"]
     assert main(["postprocess", str(run_dir)]) == 2  # nothing overwritten without --force
     assert "--force" in capsys.readouterr().err
     assert main(["postprocess", str(run_dir), "--force", "--link", "107"]) == 2

@@ -103,6 +103,17 @@ def paper_reference() -> dict:
     return json.loads(text)
 
 
+def modal_damping_ratios(n_modes: int) -> np.ndarray:
+    """Modal damping ratios zeta_k (n_modes,), dimensionless (Table II's percent / 100), of
+    the first ``n_modes`` modes: Table II's experimental modal analysis gives ten."""
+    percent = paper_reference()["table2_experimental_modal_analysis"]["damping_ratio_percent"]
+    n = len(percent)
+    if not (isinstance(n_modes, (int, np.integer)) and not isinstance(n_modes, bool)
+            and 1 <= n_modes <= n):
+        raise ParameterError(f"modes = {n_modes!r}: must lie in [1, {n}] (Table II damping)")
+    return np.asarray(percent[:n_modes], float) / 100.0
+
+
 @dataclass(frozen=True)
 class LinkAnalysis:
     """Result of the free-free modal analysis of the link (consistent and lumped mass)."""

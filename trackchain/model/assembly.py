@@ -1,10 +1,11 @@
-"""The Exudyn assembly of the 106-body tracked vehicle: the only code that builds an ``mbs``.
+"""The Exudyn assembly of the tracked vehicle: the only code that builds an ``mbs``.
 
-Numbering (MODEL.md section 2): body 1 ground, 2 chassis, 3 right sprocket, 4 right idler,
-5-11 right lower rollers (rear to front), 12 right carrier roller, 13-22 the left side in the
-same order, 23-64 right links, 65-106 left links. Wheel joint b (3-22) holds wheel b on the
-chassis; link joint k holds links k and k+1 (k = 23-63, 65-105); the chains are cut between
-links 64/23 and 106/65, where a compliant force element closes them.
+Numbering from :class:`trackchain.topology.Topology` (the paper's for 7 rollers and 42 links:
+body 1 ground, 2 chassis, 3 right sprocket, 4 right idler, 5-11 right lower rollers (rear to
+front), 12 right carrier roller, 13-22 the left side in the same order, 23-64 right links,
+65-106 left links). Wheel joint b holds wheel b on the chassis; link joint k holds links k and
+k+1; each chain is cut between its last and first link, where a compliant force element
+closes it. :func:`build_vehicle` returns a :class:`Vehicle` with handles by those numbers.
 """
 
 from __future__ import annotations
@@ -17,22 +18,16 @@ import numpy as np
 from trackchain.fe_link.link import MassProperties, build_link, mass_properties
 from trackchain.model.layout import Layout, build_layout
 from trackchain.params import Params
+from trackchain.topology import CHASSIS, GROUND, SIDES, Topology
 
-RIGHT_LINKS = range(23, 65)
-LEFT_LINKS = range(65, 107)
-
-
-def wheel_numbers(side: str) -> dict[str, list[int]]:
-    """Paper body numbers of one side's wheels: sprocket, idler, rollers, carrier."""
-    base = 3 if side == "right" else 13
-    return {"sprocket": [base], "idler": [base + 1], "rollers": list(range(base + 2, base + 9)),
-            "carrier": [base + 9]}
+GRAVITY = (0.0, -9.81, 0.0)  # m/s^2, global
 
 
-def link_numbers(side: str, n: int = 42) -> list[int]:
-    """Paper body numbers of one chain's links (rear to front along the chain)."""
-    first = 23 if side == "right" else 23 + n
-    return list(range(first, first + n))
+def exudyn_version() -> str:
+    """The version of the Exudyn the model is built with."""
+    import exudyn
+
+    return exudyn.__version__
 
 
 @dataclass
@@ -46,6 +41,7 @@ class Vehicle:
     """
 
     params: Params
+    topology: Topology
     layout: Layout
     link_props: MassProperties
     SC: object
@@ -59,13 +55,10 @@ class Vehicle:
     link_loads: dict[int, tuple[int, int]] = field(default_factory=dict)
     wheel_loads: dict[int, tuple[int, int]] = field(default_factory=dict)
 
-    @property
-    def n_links(self) -> int:
-        return self.params.track.links_per_chain
-
-    def body_numbers(self) -> list[int]:
-        """Paper numbers of every moving body, ascending (2 ... 106)."""
-        return sorted(self.nodes)
+    def joint_object(self, joint: int) -> int:
+        """The Exudyn object of revolute joint ``joint`` (a wheel's or a link's)."""
+        return self.wheel_joints[joint] if joint in self.wheel_joints else self.link_joints[
+            joint]
 
 
 def drive_speed(params: Params, t: float) -> float:
@@ -85,7 +78,8 @@ def drive_speed(params: Params, t: float) -> float:
 
 
 def set_drive(veh: Vehicle, t: float) -> None:
-    """Prescribe the sprocket speed of time t (rad/s) on both drive constraints."""
+    """Prescribe the sprocket speed of time t (rad/s) on both drive constraints (the
+    velocity-level constraint holds at the end of the step: pass that step's end time)."""
     w = drive_speed(veh.params, t)
     for obj in veh.drives.values():
         veh.mbs.SetObjectParameter(obj, "offset", w)
@@ -99,83 +93,102 @@ def _disc_inertia(mass: float, radius: float, width: float) -> np.ndarray:
 
 
 def build_vehicle(params: Params, link_props: MassProperties | None = None) -> Vehicle:
-    """Build the rigid vehicle of ``params`` in a new Exudyn system (nothing is simulated)."""
+    """Build the rigid vehicle of ``params`` in a new Exudyn system (nothing is simulated).
+
+    ``link_props``: the links' mass properties (default: from the paper mesh of fe_link)."""
     import exudyn as exu
-    import exudyn.itemInterface as ei
-    from exudyn.rigidBodyUtilities import RigidBodyInertia, RotationMatrixZ
 
     layout = build_layout(params)  # validates the chain wrap before anything is built
     if link_props is None:
-        fe_mesh = build_link(params.link, "paper").mesh
-        link_props = mass_properties(fe_mesh, params.link.mass)
+        link_props = mass_properties(build_link(params.link, "paper").mesh, params.link.mass)
     SC = exu.SystemContainer()
-    mbs = SC.AddSystem()
-    veh = Vehicle(params, layout, link_props, SC, mbs)
-    gravity = [0.0, -9.81, 0.0]
-    ground = mbs.AddObject(ei.ObjectGround())
-    veh.bodies[1] = ground
-    ep = exu.NodeType.RotationEulerParameters
+    veh = Vehicle(params, Topology.of(params), layout, link_props, SC, SC.AddSystem())
+    _add_bodies(veh)
+    _add_wheel_joints(veh)
+    _add_link_joints(veh)
+    _add_cut_joints(veh)
+    _add_drives(veh)
+    _add_contact_loads(veh)
+    veh.mbs.Assemble()
+    return veh
 
-    def add_body(number: int, mass: float, inertia: np.ndarray, pos, rot=None) -> None:
-        rot = np.eye(3) if rot is None else rot
-        d = mbs.CreateRigidBody(inertia=RigidBodyInertia(mass, inertia),
+
+def _add_body(veh: Vehicle, number: int, mass: float, inertia: np.ndarray, pos, rot=None
+              ) -> None:
+    """A rigid body with Euler-parameter node at centre of mass ``pos`` (m, global)."""
+    import exudyn as exu
+    from exudyn.rigidBodyUtilities import RigidBodyInertia
+
+    rot = np.eye(3) if rot is None else rot
+    d = veh.mbs.CreateRigidBody(inertia=RigidBodyInertia(mass, inertia),
                                 referencePosition=list(map(float, pos)),
-                                referenceRotationMatrix=rot, gravity=gravity, nodeType=ep,
-                                returnDict=True)
-        veh.nodes[number], veh.bodies[number] = d["nodeNumber"], d["bodyNumber"]
+                                referenceRotationMatrix=rot, gravity=list(GRAVITY),
+                                nodeType=exu.NodeType.RotationEulerParameters, returnDict=True)
+    veh.nodes[number], veh.bodies[number] = d["nodeNumber"], d["bodyNumber"]
 
+
+def _add_bodies(veh: Vehicle) -> None:
+    """Ground, chassis, wheels (solid discs) and links (centre of mass, link frame)."""
+    import exudyn.itemInterface as ei
+    from exudyn.rigidBodyUtilities import RotationMatrixZ
+
+    params, layout, top = veh.params, veh.layout, veh.topology
+    veh.bodies[GROUND] = veh.mbs.AddObject(ei.ObjectGround())
     c = params.chassis
-    chassis_pos = np.array([layout.chassis[0], layout.chassis[1], 0.0])
-    add_body(2, c.mass, np.diag([c.inertia_roll, c.inertia_yaw, c.inertia_pitch]), chassis_pos)
-
-    wheel_centres = {"sprocket": layout.sprocket[None], "idler": layout.idler[None],
-                     "rollers": layout.rollers, "carrier": layout.carrier}
-    wheel_data = {"sprocket": (params.sprocket.mass, params.sprocket.pitch_radius(
+    _add_body(veh, CHASSIS, c.mass, np.diag([c.inertia_roll, c.inertia_yaw, c.inertia_pitch]),
+              [layout.chassis[0], layout.chassis[1], 0.0])
+    centres = {"sprocket": layout.sprocket[None], "idler": layout.idler[None],
+               "rollers": layout.rollers, "carrier": layout.carrier}
+    data = {"sprocket": (params.sprocket.mass, params.sprocket.pitch_radius(
         params.link.geometry.pitch), params.sprocket.width),
         "idler": (params.idler.mass, params.idler.radius, params.idler.width),
         "rollers": (params.rollers.mass, params.rollers.radius, params.rollers.width),
         "carrier": (params.carrier.mass, params.carrier.radius, params.carrier.width)}
-    for side, z in zip(("right", "left"), layout.chain_z):
-        for kind, numbers in wheel_numbers(side).items():
-            m, r, w = wheel_data[kind]
-            for b, xy in zip(numbers, wheel_centres[kind]):
-                add_body(b, m, _disc_inertia(m, r, w), [xy[0], xy[1], z])
-
-    # links: node at the centre of mass, orientation of the link frame
-    com = link_props.center_of_mass
-    n = params.track.links_per_chain
-    for side, z in zip(("right", "left"), layout.chain_z):
-        for k, b in enumerate(link_numbers(side, n)):
+    for side, z in zip(SIDES, layout.chain_z):
+        for kind, numbers in top.wheels(side).items():
+            m, r, w = data[kind]
+            for b, xy in zip(numbers, centres[kind]):
+                _add_body(veh, b, m, _disc_inertia(m, r, w), [xy[0], xy[1], z])
+    com, n = veh.link_props.center_of_mass, top.links_per_chain
+    for side, z in zip(SIDES, layout.chain_z):
+        for k, b in enumerate(top.links(side)):
             A = RotationMatrixZ(float(layout.link_angle[k]))
             mid = 0.5 * (layout.pins[k] + layout.pins[(k + 1) % n])
-            pos = np.array([mid[0], mid[1], z]) + A @ com
-            add_body(b, params.link.mass, link_props.inertia, pos, A)
+            _add_body(veh, b, params.link.mass, veh.link_props.inertia,
+                      np.array([mid[0], mid[1], z]) + A @ com, A)
 
-    # wheel revolute joints (axis Z, at the wheel centre)
-    for side in ("right", "left"):
-        for numbers in wheel_numbers(side).values():
-            for b in numbers:
-                pos = mbs.GetNodeOutput(veh.nodes[b], exu.OutputVariableType.Position,
-                                         configuration=exu.ConfigurationType.Reference)
-                veh.wheel_joints[b] = mbs.CreateRevoluteJoint(
-                    itemNumbers=[veh.bodies[2], veh.bodies[b]], position=list(pos),
-                    axis=[0, 0, 1], useGlobalFrame=True, show=False)
 
-    # link revolute joints k between links k and k+1 at their shared pin
-    for side, z in zip(("right", "left"), layout.chain_z):
-        numbers = link_numbers(side, n)
-        for k, b in enumerate(numbers[:-1]):
-            pin = layout.pins[k + 1]
-            veh.link_joints[b] = mbs.CreateRevoluteJoint(
+def _add_wheel_joints(veh: Vehicle) -> None:
+    """Revolute joints (axis Z) of every wheel on the chassis, at the wheel centre."""
+    import exudyn as exu
+
+    mbs = veh.mbs
+    for b in veh.topology.wheel_bodies:
+        pos = mbs.GetNodeOutput(veh.nodes[b], exu.OutputVariableType.Position,
+                                configuration=exu.ConfigurationType.Reference)
+        veh.wheel_joints[b] = mbs.CreateRevoluteJoint(
+            itemNumbers=[veh.bodies[CHASSIS], veh.bodies[b]], position=list(pos),
+            axis=[0, 0, 1], useGlobalFrame=True, show=False)
+
+
+def _add_link_joints(veh: Vehicle) -> None:
+    """Revolute joint k between links k and k+1 at their shared pin."""
+    for side, z in zip(SIDES, veh.layout.chain_z):
+        for k, b in enumerate(veh.topology.link_joints(side)):
+            pin = veh.layout.pins[k + 1]
+            veh.link_joints[b] = veh.mbs.CreateRevoluteJoint(
                 itemNumbers=[veh.bodies[b], veh.bodies[b + 1]], position=[pin[0], pin[1], z],
                 axis=[0, 0, 1], useGlobalFrame=True, show=False)
 
-    # cut joints: compliant revolute (two spring-dampers at the pin ends)
-    cj = params.cut_joint
-    p = params.link.geometry.pitch
-    for side in ("right", "left"):
-        numbers = link_numbers(side, n)
-        last, first = numbers[-1], numbers[0]
+
+def _add_cut_joints(veh: Vehicle) -> None:
+    """Compliant revolute closing each chain: two spring-dampers at the pin ends."""
+    import exudyn.itemInterface as ei
+
+    cj, mbs = veh.params.cut_joint, veh.mbs
+    p, com = veh.params.link.geometry.pitch, veh.link_props.center_of_mass
+    for side in SIDES:
+        last, first = veh.topology.cut_joint(side)
         objs = []
         for dz in (-cj.pin_end_spacing / 2, cj.pin_end_spacing / 2):
             m0 = mbs.AddMarker(ei.MarkerBodyPosition(
@@ -187,33 +200,37 @@ def build_vehicle(params: Params, link_props: MassProperties | None = None) -> V
                 damping=[cj.damping / 2] * 3)))
         veh.cut_joints[side] = objs
 
-    # sprocket drive: relative angular velocity about Z, velocity level
+
+def _add_drives(veh: Vehicle) -> None:
+    """Sprocket speed relative to the chassis about Z, a velocity-level constraint whose
+    offset the runner sets every step (:func:`set_drive`), so no Python runs inside Newton."""
+    import exudyn.itemInterface as ei
+
+    mbs = veh.mbs
     gnode = mbs.AddNode(ei.NodePointGround())
     mg = mbs.AddMarker(ei.MarkerNodeCoordinate(nodeNumber=gnode, coordinate=0))
-    for side in ("right", "left"):
-        s = wheel_numbers(side)["sprocket"][0]
+    for side in SIDES:
         data = mbs.AddNode(ei.NodeGenericData(initialCoordinates=[0.0],
                                               numberOfDataCoordinates=1))
         mrel = mbs.AddMarker(ei.MarkerBodiesRelativeRotationCoordinate(
-            bodyNumbers=[veh.bodies[2], veh.bodies[s]], nodeNumber=data, axis0=[0, 0, 1]))
-
-        # the offset (prescribed relative speed) is set every step by the runner
-        # (set_drive), so that no Python runs inside the Newton iterations
+            bodyNumbers=[veh.bodies[CHASSIS], veh.bodies[veh.topology.sprocket(side)]],
+            nodeNumber=data, axis0=[0, 0, 1]))
         veh.drives[side] = mbs.AddObject(ei.ObjectConnectorCoordinate(
-            markerNumbers=[mg, mrel], velocityLevel=True, offset=drive_speed(params, 0.0)))
+            markerNumbers=[mg, mrel], velocityLevel=True, offset=drive_speed(veh.params, 0.0)))
 
-    # contact loads: one force and one torque (global) at each link's and wheel's centre
-    for b in veh.body_numbers():
-        if b == 2:
-            continue
+
+def _add_contact_loads(veh: Vehicle) -> None:
+    """One force and one torque load (global) at each link's and wheel's centre of mass."""
+    import exudyn.itemInterface as ei
+
+    mbs, top = veh.mbs, veh.topology
+    for b in top.wheel_bodies + top.link_bodies:
         m = mbs.AddMarker(ei.MarkerBodyRigid(bodyNumber=veh.bodies[b], localPosition=[0, 0, 0]))
         fl = mbs.AddLoad(ei.LoadForceVector(markerNumber=m, loadVector=[0, 0, 0],
                                             bodyFixed=False))
         tl = mbs.AddLoad(ei.LoadTorqueVector(markerNumber=m, loadVector=[0, 0, 0],
                                              bodyFixed=False))
-        (veh.link_loads if b >= 23 else veh.wheel_loads)[b] = (fl, tl)
-    mbs.Assemble()
-    return veh
+        (veh.wheel_loads if b in veh.topology.wheel_bodies else veh.link_loads)[b] = (fl, tl)
 
 
 def system_counts(veh: Vehicle) -> dict:
@@ -253,7 +270,7 @@ def system_counts(veh: Vehicle) -> dict:
         "algebraic_coordinates": ae,
         "dof": dof,
         "dof_driven": dof - drive_eq,
-        "links_per_chain": veh.n_links,
+        "links_per_chain": veh.topology.links_per_chain,
         "ode2_coordinates": ode2,
         "links": "rigid",
     }

@@ -1,10 +1,11 @@
 """All contact forces of the vehicle at once, vectorised over links and wheels (pure numpy).
 
-Kinds (index into ``KINDS``): sprocket (bushing on the three tooth surfaces), rollers (lower
-rollers on the rails, surface and edge), carrier, idler (rails), ground (nine grouser points,
-Coulomb friction 0.1 / 0.01 in the link frame), side_stop (flanges of every wheel on the
-link's lateral position). For each kind the force on every link and its point of application
-are returned, and the resultant forces and torques on links and wheels.
+Kinds (index into ``trackchain.topology.CONTACT_KINDS``): sprocket (bushing on the three
+tooth surfaces), rollers (lower rollers on the rails, surface and edge), carrier, idler
+(rails), ground (nine grouser points, Coulomb friction 0.1 / 0.01 in the link frame),
+side_stop (flanges of every wheel on the link's lateral position). For each kind the force
+on every link and its point of application are returned, and the resultant forces and
+torques on links and wheels.
 """
 
 from __future__ import annotations
@@ -18,8 +19,7 @@ from trackchain.fe_link.mesh import ground_point_targets
 from trackchain.model import contact_laws as law
 from trackchain.model.layout import Layout
 from trackchain.params import Params
-
-KINDS = ("sprocket", "rollers", "carrier", "idler", "ground", "side_stop")
+from trackchain.topology import CONTACT_KINDS, Topology
 
 
 @dataclass(frozen=True)
@@ -80,20 +80,19 @@ class ContactModel:
         self.rail_top = g.rail_top
         self.bushing = g.bushing_radius
         self.pin_rear = np.array([-g.pitch / 2, 0.0, 0.0])
-        nr = params.rollers.count
-        self.n_side = 3 + nr
-        radii = [0.0, params.idler.radius] + [params.rollers.radius] * nr + [
-            params.carrier.radius]
-        self.wheel_radius = np.array(radii)
-        masses = [params.sprocket.mass, params.idler.mass] + [params.rollers.mass] * nr + [
-            params.carrier.mass]
+        top = Topology.of(params)
+        wheels = top.side_wheels("right")  # sprocket, idler, rollers, carrier
+        self.n_side = len(wheels)
+        info = {"sprocket": (0.0, params.sprocket.mass),
+                "idler": (params.idler.radius, params.idler.mass),
+                "rollers": (params.rollers.radius, params.rollers.mass),
+                "carrier": (params.carrier.radius, params.carrier.mass)}
+        kinds = [top.wheel_kind(b) for b in wheels]
+        self.wheel_radius = np.array([info[k][0] for k in kinds])
         # mass of a solid disc's rim against tangential pushes, I / r^2 = m / 2 (kg)
-        self.wheel_rim_mass = 0.5 * np.array(masses)
+        self.wheel_rim_mass = 0.5 * np.array([info[k][1] for k in kinds])
         self.link_mass = link_props.mass
-        kind = [0, 3] + [1] * nr + [2]  # 0 sprocket, 1 rollers, 2 carrier, 3 idler
-        self.wheel_kind = np.array(kind)
-        self.kind_index = np.array([KINDS.index(k) for k in ("sprocket", "rollers", "carrier",
-                                                             "idler")])
+        self.wheel_kind = np.array([CONTACT_KINDS.index(k) for k in kinds])  # per side wheel
         self.R_sprocket = params.sprocket.pitch_radius(g.pitch)
         # tooth phase: a gap sits on a pin of the initial sprocket wrap
         rel = layout.pins - layout.sprocket
@@ -119,15 +118,15 @@ class ContactModel:
         ns = self.n_side
         W = BodyStates(*(a.reshape((2, ns) + a.shape[1:]) for a in (wheels.R, wheels.A,
                                                                        wheels.v, wheels.w)))
-        per_kind = np.zeros((len(KINDS), 2, n, 3))
-        moment = np.zeros((len(KINDS), 2, n, 3))
+        per_kind = np.zeros((len(CONTACT_KINDS), 2, n, 3))
+        moment = np.zeros((len(CONTACT_KINDS), 2, n, 3))
         wf = np.zeros((2, ns, 3))
         wt = np.zeros((2, ns, 3))
         self._ground(L, per_kind, moment, dt)
         self._rails(L, W, per_kind, moment, wf, wt, dt)
         self._sprocket(L, W, per_kind, moment, wf, wt)
-        per_kind = per_kind.reshape(len(KINDS), 2 * n, 3)
-        moment = moment.reshape(len(KINDS), 2 * n, 3)
+        per_kind = per_kind.reshape(len(CONTACT_KINDS), 2 * n, 3)
+        moment = moment.reshape(len(CONTACT_KINDS), 2 * n, 3)
         return ContactForces(per_kind, moment, per_kind.sum(0), moment.sum(0),
                              wf.reshape(-1, 3), wt.reshape(-1, 3), links.R)
 
@@ -155,7 +154,7 @@ class ContactModel:
                          v_reg[:, None, None])
         f = ft[..., :1] * ex + ft[..., 1:] * ez
         f[..., 1] += fn
-        k = KINDS.index("ground")
+        k = CONTACT_KINDS.index("ground")
         per_kind[k, si, li] = f.sum(1)
         moment[k, si, li] = _cross(r, f).sum(1)
 
@@ -212,7 +211,7 @@ class ContactModel:
             ft = law.coulomb(vt, fn, c.wheel.friction, v_reg[:, None])
             f = -fn[:, None] * n_g + ft  # on the link
             self._accumulate(per_kind, moment, wf, wt, sp, lp, wp,
-                             self.kind_index[self.wheel_kind[wp]], f, r_l, r_w)
+                             self.wheel_kind[wp], f, r_l, r_w)
         near_stop = np.abs(clp[:, 1] - self.rail_top - radius) < 0.02
         self._side_stop(L, W, si, li, wj, clp, near_stop, per_kind, moment, wf, wt)
 
@@ -240,8 +239,8 @@ class ContactModel:
         ddot = -np.einsum("mi,mki->mk", v_rel, n_g)
         fn = law.kelvin_voigt(delta, ddot, c.wheel.stiffness, c.wheel.damping)
         f = (fn[..., None] * n_g).sum(1)  # on the link
-        self._accumulate(per_kind, moment, wf, wt, si, li, wj, KINDS.index("sprocket"), f, rl,
-                         rw)
+        self._accumulate(per_kind, moment, wf, wt, si, li, wj,
+                         CONTACT_KINDS.index("sprocket"), f, rl, rw)
         cl = np.einsum("mji,mj->mi", L.A[si, li], W.R[si, 0] - L.R[si, li]) + self.com
         near_stop = np.abs(rho[si, li] - self.R_sprocket) < 2 * self.bushing
         self._side_stop(L, W, si, li, wj, cl, near_stop, per_kind, moment, wf, wt)
@@ -264,7 +263,7 @@ class ContactModel:
         mag = ss.stiffness * pen + ss.damping * zdot * (pen != 0)
         mag = np.where(pen * mag > 0, mag, 0.0)  # never pulling
         f = -mag[:, None] * ez
-        self._accumulate(per_kind, moment, wf, wt, si, li, wj, KINDS.index("side_stop"), f,
+        self._accumulate(per_kind, moment, wf, wt, si, li, wj, CONTACT_KINDS.index("side_stop"), f,
                          r_l, r_w)
 
     def _stable_regularisation(self, friction_bound: np.ndarray, mass: np.ndarray | float,

@@ -25,6 +25,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from trackchain.params import ParameterError, Params
+from trackchain.topology import Topology
 
 
 @dataclass(frozen=True)
@@ -140,10 +141,10 @@ def walk_pins(path: Path, s0: float, n: int, pitch: float) -> tuple[np.ndarray, 
 class Layout:
     """Side-view layout (m) and link poses of one chain (both chains share it).
 
-    ``pins[k]`` is the rear pin of chain link k (k = 0 ... n-1, paper numbers 23 + k on the
-    right chain), its front pin is ``pins[(k + 1) % n]``; ``link_angle[k]`` (rad) is the
-    rotation about Z of link k's frame; ``closure_gap`` (m) is the distance between the pin
-    reached after n pitches and the first pin (the cut joint's initial stretch).
+    ``pins[k]`` is the rear pin of chain link k (k = 0 ... n-1 along the chain, the k-th of
+    ``Topology.links(side)``), its front pin is ``pins[(k + 1) % n]``; ``link_angle[k]``
+    (rad) is the rotation about Z of link k's frame; ``closure_gap`` (m) is the distance
+    between the pin reached after n pitches and the first pin (the cut joint's initial stretch).
     """
 
     pin_height: float
@@ -196,7 +197,7 @@ def build_layout(params: Params) -> Layout:
     d = brentq(closure, d_min, d_max, xtol=1e-13)
     path = make_path(d)
     s, pts = walk_pins(path, s_ref, n, p)
-    k_ref = params.track.reference_link - 23
+    k_ref = Topology.of(params).links("right").index(params.track.reference_link)
     pins = np.roll(pts[:-1], k_ref, axis=0)  # pins[k] = rear pin of link k
     front = np.roll(pins, -1, axis=0)
     angle = np.arctan2(front[:, 1] - pins[:, 1], front[:, 0] - pins[:, 0])

@@ -8,18 +8,27 @@ Static (the paper's comparison): P = Q / w^2 with the contact, joint and gravity
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 
 import numpy as np
 
-from trackchain.fe_link.link import build_link, link_modes, link_stress_modes, paper_reference
+from trackchain.fe_link.link import (
+    LinkFE,
+    build_link,
+    link_modes,
+    link_stress_modes,
+    modal_damping_ratios,
+)
 from trackchain.fe_link.stress import max_shear, von_mises
+from trackchain.io.schema import RunRecord
 from trackchain.kinematics import rotation_from_ep
-from trackchain.params import ParameterError, params_from_dict
+from trackchain.params import ParameterError
 from trackchain.postproc.equilibrium import link_reactions, newton_euler_residual
 from trackchain.postproc.modal_forces import KIND_SETS, ModalLink, modal_forces
 from trackchain.postproc.modal_response import duhamel_recursive
+from trackchain.postproc.static_fe import clamped_static_von_mises
+
+SNAPSHOT_KINDS = ("sprocket", "idler")  # the paper's Fig. 21 and 22
 
 STATIC_ORIGINS = ("contact", "joints", "gravity")
 
@@ -50,44 +59,50 @@ class LinkPost:
     rear_force_link: np.ndarray  # (n_t, 3) N, joint reaction at the rear pin, link frame
     front_force_link: np.ndarray
     all_links: dict | None = None  # groups (n_t, n_links, K), P_dynamic, P_static
+    snapshots: dict | None = None  # kind -> (record index, F (3,), M (3,), von Mises (ne,))
 
 
-def link_modal_forces(res: dict, ml: ModalLink, rx, li: int, com: np.ndarray, pitch: float
+def link_modal_forces(rec: RunRecord, ml: ModalLink, rx, li: int, com: np.ndarray,
+                      pitch: float
                       ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], np.ndarray]:
     """Modal forces (n_t, K) of link index ``li``: (groups, single origins, rotation A)."""
-    links = list(res["contact/link_number"])
-    link = links[li]
-    row = list(res["bodies/number"]).index(link)
-    A = rotation_from_ep(res["bodies/euler_parameters"][:, row])
-    kinds = [k.decode() if isinstance(k, bytes) else k for k in res["contact/kinds"]]
+    link = int(rec.contact.link_number[li])
+    row = rec.body_row(link)
+    A = rotation_from_ep(rec.bodies.euler_parameters[:, row])
     arm = {"rear": np.einsum("tij,j->ti", A, np.array([-pitch / 2, 0, 0]) - com),
            "front": np.einsum("tij,j->ti", A, np.array([pitch / 2, 0, 0]) - com)}
     wrenches = {}
-    for k, kind in enumerate(kinds):
-        wrenches[f"contact:{kind}"] = (KIND_SETS[kind], res["contact/force_global"][:, k, li],
-                                       res["contact/moment_global"][:, k, li])
+    for k, kind in enumerate(rec.kinds):
+        wrenches[f"contact_{kind}"] = (KIND_SETS[kind], rec.contact.force_global[:, k, li],
+                                       rec.contact.moment_global[:, k, li])
     for end, F, M in (("rear", rx.rear_force[:, li], rx.rear_moment[:, li]),
                       ("front", rx.front_force[:, li], rx.front_moment[:, li])):
-        wrenches[f"joint:{end}"] = (f"{end}_bore", F, M + np.cross(arm[end], F))
-    Q = modal_forces(ml, A, res["bodies/acceleration"][:, row],
-                     res["bodies/angular_velocity_body"][:, row],
-                     res["bodies/angular_acceleration_body"][:, row], wrenches)
-    groups = {"contact": sum(v for k, v in Q.items() if k.startswith("contact:")),
-              "joints": Q["joint:rear"] + Q["joint:front"],
+        wrenches[f"joint_{end}"] = (f"{end}_bore", F, M + np.cross(arm[end], F))
+    Q = modal_forces(ml, A, rec.bodies.acceleration[:, row],
+                     rec.bodies.angular_velocity_body[:, row],
+                     rec.bodies.angular_acceleration_body[:, row], wrenches)
+    groups = {"contact": sum(v for k, v in Q.items() if k.startswith("contact_")),
+              "joints": Q["joint_rear"] + Q["joint_front"],
               "gravity": Q["gravity"], "inertia": Q["inertia"],
               "centrifugal": Q["centrifugal"]}
-    return groups, {k: v for k, v in Q.items() if ":" in k}, A
+    return groups, {k: v for k, v in Q.items() if k.startswith(("contact_", "joint_"))}, A
 
 
-def all_links_modal(res: dict, ml: ModalLink, rx, com, pitch, omega, zeta
+def all_links_modal(rec: RunRecord, ml: ModalLink, rx, com, pitch, omega, zeta,
+                    progress: bool = False
                     ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
     """Modal forces by group (n_t, n_links, K) and dynamic / static modal coordinates of
     every link."""
-    n_links = len(res["contact/link_number"])
-    dt = float(res["time"][1] - res["time"][0])
+    n_links = len(rec.contact.link_number)
+    dt = float(rec.time[1] - rec.time[0])
     groups = None
-    for li in range(n_links):
-        g, _, _ = link_modal_forces(res, ml, rx, li, com, pitch)
+    links = range(n_links)
+    if progress:
+        from tqdm import tqdm
+
+        links = tqdm(links, desc="postprocess links", unit="link", mininterval=1.0)
+    for li in links:
+        g, _, _ = link_modal_forces(rec, ml, rx, li, com, pitch)
         if groups is None:
             groups = {k: np.zeros((len(v), n_links, v.shape[1])) for k, v in g.items()}
         for k, v in g.items():
@@ -98,28 +113,39 @@ def all_links_modal(res: dict, ml: ModalLink, rx, com, pitch, omega, zeta
     return groups, P_dyn, P_sta
 
 
-def postprocess_link(res: dict, link: int = 50, n_modes: int = 10, mesh: str = "paper",
-                     all_links: bool = False) -> LinkPost:
-    """Post-process ``link`` of the run in ``res`` (``read_results`` output); with
-    ``all_links`` also the modal forces and coordinates of every link."""
-    links = list(res["contact/link_number"])
-    if link not in links:
-        raise ParameterError(f"link = {link}: must be a link number in "
-                             f"[{min(links)}, {max(links)}]")
-    if not (1 <= n_modes <= 10):
-        raise ParameterError(f"modes = {n_modes}: must lie in [1, 10] (Table II damping)")
-    params = load_params_from(res)
+def static_snapshots(rec: RunRecord, fe: LinkFE, li: int, A: np.ndarray) -> dict:
+    """Clamped FE snapshots of link index ``li`` at the records of the largest sprocket and
+    idler contact force (the paper's t = 1.2 s and 2.4 s; Fig. 21, 22): kind -> (record
+    index, force (3,) N and moment (3,) N m about the CoM in the link frame, von Mises of
+    every element (ne,) Pa). ``A`` (n_t, 3, 3) the link's rotations."""
+    out = {}
+    for kind in SNAPSHOT_KINDS:
+        k = rec.kinds.index(kind)
+        F = rec.contact.force_global[:, k, li]
+        i = int(np.argmax(np.linalg.norm(F, axis=1)))
+        Fb, Mb = A[i].T @ F[i], A[i].T @ rec.contact.moment_global[i, k, li]
+        out[kind] = (i, Fb, Mb, clamped_static_von_mises(fe, KIND_SETS[kind], Fb, Mb))
+    return out
+
+
+def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: str = "paper",
+                     all_links: bool = False, progress: bool = False) -> LinkPost:
+    """Post-process ``link`` of the run ``rec``; with ``all_links`` also the modal forces and
+    coordinates of every link, and the clamped static snapshots."""
+    rec.topology.check_link(link)
+    if len(rec.time) < 2:
+        raise ParameterError(f"results: {len(rec.time)} record(s); the modal response needs "
+                             "at least 2 (a longer run)")
+    zeta = modal_damping_ratios(n_modes)  # refuses n_modes outside Table II's [1, 10]
+    params = rec.params
     fe = build_link(params.link, mesh)
     modes = link_modes(fe, n_modes)  # consistent mass only: no lumped solve needed here
     ml = ModalLink.from_fe(fe, modes)
-    li = links.index(link)
-    t = res["time"]
-    rx = link_reactions(res)
+    li = rec.link_index(link)
+    t = rec.time
+    rx = link_reactions(rec)
     com = fe.props.center_of_mass
-    groups, singles, A = link_modal_forces(res, ml, rx, li, com, params.link.geometry.pitch)
-    Q = singles
-    table2 = paper_reference()["table2_experimental_modal_analysis"]
-    zeta = np.array(table2["damping_ratio_percent"][:n_modes]) / 100
+    groups, singles, A = link_modal_forces(rec, ml, rx, li, com, params.link.geometry.pitch)
     w = modes.omega
     total = sum(groups.values())
     dt = float(t[1] - t[0])
@@ -132,24 +158,24 @@ def postprocess_link(res: dict, link: int = 50, n_modes: int = 10, mesh: str = "
     s_sta = np.einsum("tk,kei->tei", P_sta, sm[:, pick_idx])
     vm_dyn_all = _peak_von_mises(P_dyn, sm)
     vm_sta_all = _peak_von_mises(P_sta, sm)
-    r_f, r_m = newton_euler_residual(res, rx)
+    r_f, r_m = newton_euler_residual(rec, rx)
     peak_f = float(max(np.abs(rx.rear_force).max(), np.abs(rx.front_force).max()))
-    groups_full = {**groups, **Q}
-    every = None
+    every, snaps = None, None
     if all_links:
-        g_all, Pd_all, Ps_all = all_links_modal(res, ml, rx, com, params.link.geometry.pitch,
-                                                w, zeta)
+        g_all, Pd_all, Ps_all = all_links_modal(rec, ml, rx, com, params.link.geometry.pitch,
+                                                w, zeta, progress)
         every = {"groups": g_all, "P_dynamic": Pd_all, "P_static": Ps_all,
-                 "links": np.asarray(links)}
+                 "links": np.asarray(rec.contact.link_number)}
+        snaps = static_snapshots(rec, fe, li, A)
     node = fe.mesh.picks["node_696_pin_longitudinal"]
     phi_node = modes.shapes.reshape(-1, 3, n_modes)[node]  # (3, K)
     At = np.swapaxes(A, -1, -2)
-    return LinkPost(link, t, groups_full, P_dyn, P_sta, picks, s_dyn, s_sta, vm_dyn_all,
-                    vm_sta_all, modes.frequencies_hz, zeta,
+    return LinkPost(link, t, {**groups, **singles}, P_dyn, P_sta, picks, s_dyn, s_sta,
+                    vm_dyn_all, vm_sta_all, modes.frequencies_hz, zeta,
                     float(np.abs(r_f[1:]).max()), float(np.abs(r_m[1:]).max()), peak_f,
                     P_dyn @ phi_node.T, P_sta @ phi_node.T,
                     np.einsum("tij,tj->ti", At, rx.rear_force[:, li]),
-                    np.einsum("tij,tj->ti", At, rx.front_force[:, li]), every)
+                    np.einsum("tij,tj->ti", At, rx.front_force[:, li]), every, snaps)
 
 
 def _peak_von_mises(P: np.ndarray, sm: np.ndarray, chunk: int = 256) -> np.ndarray:
@@ -160,11 +186,6 @@ def _peak_von_mises(P: np.ndarray, sm: np.ndarray, chunk: int = 256) -> np.ndarr
         s = (P[i:i + chunk] @ flat).reshape(-1, sm.shape[1], 6)
         peak = np.maximum(peak, von_mises(s).max(0))
     return peak
-
-
-def load_params_from(res: dict):
-    """The parameter set a results file was produced with (validated again)."""
-    return params_from_dict(json.loads(res["attrs"]["params_json"]))
 
 
 def summary(post: LinkPost) -> dict:
@@ -199,3 +220,41 @@ def summary(post: LinkPost) -> dict:
     out["peak_ratio_over_elements"] = {"min": float(ratio.min()), "median": float(
         np.median(ratio)), "max": float(ratio.max())}
     return out
+
+
+def snapshot_summary(post: LinkPost) -> dict:
+    """The static snapshots' instants, forces and peak von Mises (postproc_summary.json)."""
+    return {kind: {"time_s": float(post.time[i]), "force_N": float(np.linalg.norm(F)),
+                   "peak_von_mises_Pa": float(vm.max())}
+            for kind, (i, F, _, vm) in (post.snapshots or {}).items()}
+
+
+def to_record(post: LinkPost, run_id: str, summary: dict):
+    """The :class:`trackchain.io.schema.PostprocRecord` of a post-processing with
+    ``all_links`` (the content of ``postproc.h5``)."""
+    import trackchain
+    from trackchain.io import schema as s
+
+    if post.all_links is None or post.snapshots is None:
+        raise ValueError("to_record: needs a post-processing with all_links=True")
+    mf = post.modal_forces
+    snaps = post.snapshots
+    a = post.all_links
+    return s.PostprocRecord(
+        info=s.PostprocInfo(run_id=run_id, link=post.link,
+                            trackchain_version=trackchain.__version__, summary=summary),
+        time=post.time, frequencies_hz=post.frequencies_hz, damping_ratio=post.damping,
+        modal_forces=s.ModalForces(**{f: mf[f] for f in s.ModalForces.__dataclass_fields__}),
+        modal_coordinates=s.ModalCoordinates(post.P_dynamic, post.P_static),
+        picks=s.Picks(np.array(list(post.picks)), np.array(list(post.picks.values())),
+                      post.stress_dynamic, post.stress_static, post.node_displacement_dynamic,
+                      post.node_displacement_static),
+        reactions=s.Reactions(post.rear_force_link, post.front_force_link),
+        elements=s.Elements(post.peak_vm_dynamic, post.peak_vm_static),
+        all_links=s.AllLinks(a["links"], s.AllLinksModalForces(**a["groups"]), a["P_dynamic"],
+                             a["P_static"]),
+        snapshots=s.Snapshots(np.array(list(snaps)),
+                              np.array([post.time[v[0]] for v in snaps.values()]),
+                              np.array([v[1] for v in snaps.values()]),
+                              np.array([v[2] for v in snaps.values()]),
+                              np.array([v[3] for v in snaps.values()])))

@@ -1,0 +1,7 @@
+"""``python -m trackchain``: the ``trackchain`` command."""
+
+import sys
+
+from trackchain.cli import main
+
+sys.exit(main())

@@ -1,0 +1,417 @@
+"""The run record and the post-processing record: one description of every dataset.
+
+Each dataset is a field of a small frozen dataclass whose metadata says its shape, unit, frame
+and meaning; the groups nest as the HDF5 file does (``RunRecord.contact.force_global`` is the
+dataset ``contact/force_global``). The writer, the readers (which check every dataset against
+it) and the tables of ``docs/results.md`` all come from these classes. Pure Python and numpy.
+
+Shape symbols: ``n`` records (output steps), ``B`` moving bodies, ``J`` revolute joints,
+``K`` contact kinds, ``L`` links, ``M`` elastic modes, ``P`` named elements (picks), ``E`` FE
+elements, ``S`` static snapshots; digits are fixed sizes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from trackchain.errors import FileFormatError
+
+RESULTS_FORMAT = "trackchain-results"
+POSTPROC_FORMAT = "trackchain-postproc"
+# version 2 (2026-12-16): records labelled with the time of their state (one more record, at
+# t = 0 and t_end), Euler parameters as integrated, a run id; version 1 files are refused.
+FORMAT_VERSION = 2
+
+
+@dataclass(frozen=True)
+class Spec:
+    """Shape (symbols or sizes), unit, frame and meaning of one dataset or attribute."""
+
+    shape: tuple
+    unit: str
+    frame: str
+    meaning: str
+    dtype: str = "float"  # float, int, str (stored as bytes), bool, json
+
+
+def ds(shape: tuple, unit: str, frame: str, meaning: str, dtype: str = "float"):
+    """A dataset field of a record group."""
+    return field(metadata={"spec": Spec(tuple(shape), unit, frame, meaning, dtype)})
+
+
+def group():
+    """A field holding a group of datasets (a nested record class)."""
+    return field(metadata={"group": True})
+
+
+def attr(unit: str, meaning: str, dtype: str = "float", shape: tuple = ()):
+    """An attribute field of a record's ``info``."""
+    return field(metadata={"spec": Spec(tuple(shape), unit, "", meaning, dtype)})
+
+
+# --------------------------------------------------------------------------------------------
+# results.h5
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Bodies:
+    number: np.ndarray = ds(("B",), "", "", "paper body numbers 2 ... of the moving bodies, the "
+                            "order of every body array", "int")
+    position: np.ndarray = ds(("n", "B", 3), "m", "global", "centre of mass")
+    euler_parameters: np.ndarray = ds(("n", "B", 4), "", "body -> global",
+                                      "Euler parameters as integrated (not renormalised: "
+                                      "|theta| - 1 is the solver's normalisation residual)")
+    velocity: np.ndarray = ds(("n", "B", 3), "m/s", "global", "velocity of the centre of mass")
+    acceleration: np.ndarray = ds(("n", "B", 3), "m/s^2", "global",
+                                  "acceleration of the centre of mass")
+    angular_velocity_body: np.ndarray = ds(("n", "B", 3), "rad/s", "body",
+                                           "angular velocity, G-bar theta_dot")
+    angular_acceleration_body: np.ndarray = ds(("n", "B", 3), "rad/s^2", "body",
+                                               "angular acceleration, G-bar theta_ddot")
+
+
+@dataclass(frozen=True)
+class Joints:
+    number: np.ndarray = ds(("J",), "", "", "revolute joint numbers: the wheel joints, then the "
+                            "link joints of the right and left chains", "int")
+    body0: np.ndarray = ds(("J",), "", "", "paper number of the joint's body 0 (the force of "
+                           "its position multipliers acts on it)", "int")
+    body1: np.ndarray = ds(("J",), "", "", "paper number of the joint's body 1", "int")
+    u0: np.ndarray = ds(("J", 3), "m", "body 0", "joint point from body 0's centre of mass")
+    u1: np.ndarray = ds(("J", 3), "m", "body 1", "joint point from body 1's centre of mass")
+    H0: np.ndarray = ds(("J", 3, 3), "", "body 0", "joint frame axes (columns) on body 0")
+    H1: np.ndarray = ds(("J", 3, 3), "", "body 1", "joint frame axes (columns) on body 1")
+    multipliers: np.ndarray = ds(("n", "J", 5), "N, N m", "global / joint",
+                                 "Exudyn's Lagrange multipliers: [0:3] the force on body 0 "
+                                 "(global), [3:5] those of z0.x1 = 0 and z0.y1 = 0")
+    force_local: np.ndarray = ds(("n", "J", 3), "N", "joint frame on body 0",
+                                 "Exudyn's ForceLocal (the force on body 0)")
+    torque_local: np.ndarray = ds(("n", "J", 3), "", "", "Exudyn's TorqueLocal (the raw "
+                                  "orientation multipliers, not a moment)")
+
+
+@dataclass(frozen=True)
+class Cut:
+    force: np.ndarray = ds(("n", 2, 2, 3), "N", "global", "cut joints' spring-damper forces on "
+                           "the last link of each chain: sides right/left, the two pin ends")
+
+
+@dataclass(frozen=True)
+class Contact:
+    kinds: np.ndarray = ds(("K",), "", "", "contact kinds: sprocket, rollers, carrier, idler, "
+                           "ground, side_stop", "str")
+    link_number: np.ndarray = ds(("L",), "", "", "link numbers, right chain then left, the "
+                                 "order of every link array", "int")
+    force_global: np.ndarray = ds(("n", "K", "L", 3), "N", "global",
+                                  "contact force of each kind on each link, held over the "
+                                  "step that ended at the record")
+    force_link: np.ndarray = ds(("n", "K", "L", 3), "N", "link", "the same in the link frame")
+    moment_global: np.ndarray = ds(("n", "K", "L", 3), "N m", "global",
+                                   "its moment about the link's centre of mass")
+    point_global: np.ndarray = ds(("n", "K", "L", 3), "m", "global",
+                                  "point of the resultant's line nearest the centre of mass "
+                                  "(NaN without contact)")
+    force_peak: np.ndarray = ds(("n", "K", "L"), "N", "", "largest force magnitude of each kind "
+                                "on each link over every step of the output interval ending "
+                                "at the record (0 for the first record)")
+
+
+@dataclass(frozen=True)
+class Sprocket:
+    angle: np.ndarray = ds(("n", 2), "rad", "global Z", "rotation angle of the right and left "
+                           "sprocket")
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    run_id: str = attr("", "unique id of the run (also in summary.json and postproc.h5)", "str")
+    completed: bool = attr("", "the run reached t_end", "bool")
+    message: str = attr("", "why it stopped, with the time", "str")
+    trackchain_version: str = attr("", "version that wrote the file", "str")
+    exudyn_version: str = attr("", "Exudyn version of the run", "str")
+    links: str = attr("", "link model (rigid)", "str")
+    dt: float = attr("s", "time step used")
+    output_dt: float = attr("s", "interval between records")
+    link_mass_kg: float = attr("kg", "link mass")
+    link_center_of_mass_m: np.ndarray = attr("m", "link centre of mass in the link frame",
+                                             "float", (3,))
+    link_inertia_kgm2: np.ndarray = attr("kg m^2", "link inertia about its centre of mass, "
+                                         "link frame", "float", (3, 3))
+    params: Any = attr("", "the whole parameter set (stored as JSON, `params_json`)", "json")
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """The records of a vehicle run (``results.h5``), output step first."""
+
+    info: RunInfo
+    time: np.ndarray = ds(("n",), "s", "", "time of the state each record holds")
+    bodies: Bodies = group()
+    joints: Joints = group()
+    cut: Cut = group()
+    contact: Contact = group()
+    sprocket: Sprocket = group()
+
+    @property
+    def params(self):
+        """The parameters of the run (:class:`trackchain.params.Params`)."""
+        return self.info.params
+
+    @property
+    def topology(self):
+        from trackchain.topology import Topology
+
+        return Topology.of(self.params)
+
+    def body_row(self, body: int) -> int:
+        """Index of paper body ``body`` in the body arrays."""
+        return int(np.flatnonzero(self.bodies.number == body)[0])
+
+    def link_index(self, link: int) -> int:
+        """Index of link ``link`` in the link arrays."""
+        return int(np.flatnonzero(self.contact.link_number == link)[0])
+
+    def joint_index(self, joint: int) -> int:
+        return int(np.flatnonzero(self.joints.number == joint)[0])
+
+    @property
+    def kinds(self) -> list[str]:
+        return [str(k) for k in self.contact.kinds]
+
+
+# --------------------------------------------------------------------------------------------
+# postproc.h5
+# --------------------------------------------------------------------------------------------
+def _modal(meaning: str):
+    return ds(("n", "M"), "N/kg^0.5", "", meaning)
+
+
+@dataclass(frozen=True)
+class ModalForces:
+    contact: np.ndarray = _modal("modal force of all contact loads (Q = Phi^T f)")
+    joints: np.ndarray = _modal("of both joint reactions (Eq. 55-57)")
+    gravity: np.ndarray = _modal("of gravity (zero for free-free modes)")
+    inertia: np.ndarray = _modal("of the rigid-body inertia field (Eq. 28; zero likewise)")
+    centrifugal: np.ndarray = _modal("of the centrifugal field (Eq. 35)")
+    contact_sprocket: np.ndarray = _modal("of the sprocket contact alone")
+    contact_rollers: np.ndarray = _modal("of the lower rollers' contact")
+    contact_carrier: np.ndarray = _modal("of the carrier roller's contact")
+    contact_idler: np.ndarray = _modal("of the idler's contact")
+    contact_ground: np.ndarray = _modal("of the ground contact")
+    contact_side_stop: np.ndarray = _modal("of the side stops")
+    joint_rear: np.ndarray = _modal("of the rear joint's reaction")
+    joint_front: np.ndarray = _modal("of the front joint's reaction")
+
+
+@dataclass(frozen=True)
+class ModalCoordinates:
+    dynamic: np.ndarray = ds(("n", "M"), "kg^0.5 m", "", "modal coordinates, all forces, "
+                             "Duhamel with Table II damping")
+    static: np.ndarray = ds(("n", "M"), "kg^0.5 m", "", "static approach: (contact + joints + "
+                            "gravity) / omega^2")
+
+
+@dataclass(frozen=True)
+class Picks:
+    names: np.ndarray = ds(("P",), "", "", "named elements (the paper's 865, 834, 1354)", "str")
+    elements: np.ndarray = ds(("P",), "", "", "their element indices in the paper mesh", "int")
+    stress_dynamic: np.ndarray = ds(("n", "P", 6), "Pa", "link", "element-centre stress, Voigt "
+                                    "xx, yy, zz, xy, yz, zx, dynamic")
+    stress_static: np.ndarray = ds(("n", "P", 6), "Pa", "link", "the same, static approach")
+    node_displacement_dynamic: np.ndarray = ds(("n", 3), "m", "link", "displacement of the "
+                                               "pin-region node (the paper's 696), dynamic")
+    node_displacement_static: np.ndarray = ds(("n", 3), "m", "link", "the same, static")
+
+
+@dataclass(frozen=True)
+class Reactions:
+    rear_force_link: np.ndarray = ds(("n", 3), "N", "link", "reaction of the rear joint on the "
+                                     "link")
+    front_force_link: np.ndarray = ds(("n", 3), "N", "link", "reaction of the front joint")
+
+
+@dataclass(frozen=True)
+class Elements:
+    peak_von_mises_dynamic: np.ndarray = ds(("E",), "Pa", "", "peak over time of each "
+                                            "element's von Mises stress, dynamic")
+    peak_von_mises_static: np.ndarray = ds(("E",), "Pa", "", "the same, static approach")
+
+
+@dataclass(frozen=True)
+class AllLinksModalForces:
+    contact: np.ndarray = ds(("n", "L", "M"), "N/kg^0.5", "", "contact modal forces of every "
+                             "link")
+    joints: np.ndarray = ds(("n", "L", "M"), "N/kg^0.5", "", "joint modal forces")
+    gravity: np.ndarray = ds(("n", "L", "M"), "N/kg^0.5", "", "gravity")
+    inertia: np.ndarray = ds(("n", "L", "M"), "N/kg^0.5", "", "rigid-body inertia")
+    centrifugal: np.ndarray = ds(("n", "L", "M"), "N/kg^0.5", "", "centrifugal")
+
+
+@dataclass(frozen=True)
+class AllLinks:
+    links: np.ndarray = ds(("L",), "", "", "link numbers", "int")
+    modal_forces: AllLinksModalForces = group()
+    P_dynamic: np.ndarray = ds(("n", "L", "M"), "kg^0.5 m", "", "dynamic modal coordinates "
+                               "of every link")
+    P_static: np.ndarray = ds(("n", "L", "M"), "kg^0.5 m", "", "static ones")
+
+
+@dataclass(frozen=True)
+class Snapshots:
+    kinds: np.ndarray = ds(("S",), "", "", "contact kind of each clamped static snapshot "
+                           "(sprocket, idler: the paper's Fig. 21, 22)", "str")
+    time: np.ndarray = ds(("S",), "s", "", "record of the kind's largest force on the link")
+    force_body: np.ndarray = ds(("S", 3), "N", "link", "that force")
+    moment_body: np.ndarray = ds(("S", 3), "N m", "link", "its moment about the centre of mass")
+    von_mises: np.ndarray = ds(("S", "E"), "Pa", "", "von Mises stress of every element, both "
+                               "pin bores clamped")
+
+
+@dataclass(frozen=True)
+class PostprocInfo:
+    run_id: str = attr("", "run id of the results.h5 this file was computed from", "str")
+    link: int = attr("", "the post-processed link", "int")
+    trackchain_version: str = attr("", "version that wrote the file", "str")
+    summary: Any = attr("", "postproc_summary.json's content (stored as JSON, "
+                        "`summary_json`)", "json")
+
+
+@dataclass(frozen=True)
+class PostprocRecord:
+    """The post-processing of one link (``postproc.h5``), output step first."""
+
+    info: PostprocInfo
+    time: np.ndarray = ds(("n",), "s", "", "time of each record (as results.h5)")
+    frequencies_hz: np.ndarray = ds(("M",), "Hz", "", "free-free frequencies of the modes used")
+    damping_ratio: np.ndarray = ds(("M",), "", "", "modal damping ratios (Table II / 100)")
+    modal_forces: ModalForces = group()
+    modal_coordinates: ModalCoordinates = group()
+    picks: Picks = group()
+    reactions: Reactions = group()
+    elements: Elements = group()
+    all_links: AllLinks = group()
+    snapshots: Snapshots = group()
+
+
+# --------------------------------------------------------------------------------------------
+# Walking the description
+# --------------------------------------------------------------------------------------------
+def _is_group(f: dataclasses.Field) -> bool:
+    return bool(f.metadata.get("group"))
+
+
+def datasets(cls: type, prefix: str = "") -> list[tuple[str, Spec]]:
+    """Every dataset of record class ``cls`` as (HDF5 path, spec), in declaration order."""
+    import typing
+
+    hints = typing.get_type_hints(cls)
+    out = []
+    for f in dataclasses.fields(cls):
+        if f.name == "info":
+            continue
+        path = f"{prefix}{f.name}"
+        if _is_group(f):
+            out.extend(datasets(hints[f.name], path + "/"))
+        else:
+            out.append((path, f.metadata["spec"]))
+    return out
+
+
+def attributes(cls: type) -> list[tuple[str, Spec]]:
+    """The file attributes of record class ``cls`` (its ``info``) as (name, spec)."""
+    import typing
+
+    info = typing.get_type_hints(cls)["info"]
+    return [(f.name, f.metadata["spec"]) for f in dataclasses.fields(info)]
+
+
+def _attr_name(name: str, spec: Spec) -> str:
+    """The HDF5 attribute that stores an info field (JSON fields get a ``_json`` suffix)."""
+    if name == "params":
+        return "params_json"
+    return f"{name}_json" if spec.dtype == "json" else name
+
+
+def attribute_names(cls: type) -> list[tuple[str, str, Spec]]:
+    """(info field, HDF5 attribute name, spec) of record class ``cls``."""
+    return [(n, _attr_name(n, s), s) for n, s in attributes(cls)]
+
+
+def build(cls: type, arrays: dict[str, np.ndarray], info: Any, prefix: str = "") -> Any:
+    """A record of class ``cls`` from arrays keyed by HDF5 path and its info object."""
+    import typing
+
+    hints = typing.get_type_hints(cls)
+    kwargs = {}
+    for f in dataclasses.fields(cls):
+        if f.name == "info":
+            kwargs["info"] = info
+        elif _is_group(f):
+            kwargs[f.name] = build(hints[f.name], arrays, None, f"{prefix}{f.name}/")
+        else:
+            kwargs[f.name] = arrays[f"{prefix}{f.name}"]
+    if "info" in {f.name for f in dataclasses.fields(cls)}:
+        return cls(**kwargs)
+    return cls(**{k: v for k, v in kwargs.items() if k != "info"})
+
+
+def flatten(record: Any) -> dict[str, np.ndarray]:
+    """The datasets of a record keyed by HDF5 path (inverse of :func:`build`)."""
+    out = {}
+    for path, _ in datasets(type(record)):
+        obj = record
+        for part in path.split("/"):
+            obj = getattr(obj, part)
+        out[path] = obj
+    return out
+
+
+def check_shapes(cls: type, arrays: dict[str, np.ndarray], where: str) -> dict[str, int]:
+    """Check that ``arrays`` holds every dataset of ``cls`` with a consistent shape; returns
+    the size of each shape symbol. FileFormatError names ``where`` and the dataset."""
+    sizes: dict[str, int] = {}
+    for path, spec in datasets(cls):
+        if path not in arrays:
+            raise FileFormatError(f"{where}: missing dataset {path}")
+        shape = np.shape(arrays[path])
+        if len(shape) != len(spec.shape):
+            raise FileFormatError(f"{where}: dataset {path} has shape {shape}, expected "
+                                  f"({', '.join(map(str, spec.shape))})")
+        for dim, size in zip(spec.shape, shape):
+            expected = dim if isinstance(dim, int) else sizes.setdefault(dim, size)
+            if size != expected:
+                raise FileFormatError(
+                    f"{where}: dataset {path} has shape {shape}, expected "
+                    f"({', '.join(str(sizes.get(d, d)) for d in spec.shape)})")
+    extra = sorted(set(arrays) - {p for p, _ in datasets(cls)})
+    if extra:
+        raise FileFormatError(f"{where}: unexpected dataset {extra[0]}")
+    return sizes
+
+
+def markdown_table(cls: type) -> str:
+    """The Markdown table of the datasets of ``cls`` (docs/results.md)."""
+    rows = ["| dataset | shape | unit | frame | meaning |", "|---|---|---|---|---|"]
+    for path, s in datasets(cls):
+        shape = "(" + ", ".join(map(str, s.shape)) + ("," if len(s.shape) == 1 else "") + ")"
+        rows.append(f"| `{path}` | {shape} | {s.unit} | {s.frame} | {s.meaning} |")
+    return "\n".join(rows)
+
+
+def markdown_attributes(cls: type) -> str:
+    """The Markdown table of the attributes of ``cls``."""
+    rows = ["| attribute | unit | meaning |", "|---|---|---|"]
+    for _, name, s in attribute_names(cls):
+        rows.append(f"| `{name}` | {s.unit} | {s.meaning} |")
+    return "\n".join(rows)
+
+
+def to_json(value: Any) -> str:
+    """JSON text of an info field stored as JSON (parameters: their dataclass dict)."""
+    if dataclasses.is_dataclass(value):
+        value = dataclasses.asdict(value)
+    return json.dumps(value)

@@ -1,0 +1,109 @@
+"""The step coupling of Exudyn and the contact model: read the bodies' states, evaluate the
+contact forces (numpy, all links at once) and set them as loads, once per step.
+
+The forces are computed at the start of each step from the state predicted to its end
+(x + h v + h^2 a / 2) and held over the step (a lagged, explicit force; see
+:func:`predict_positions` for its stability under generalized-alpha).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from trackchain.kinematics import omega_global, rotation_from_ep
+from trackchain.model.assembly import Vehicle, build_vehicle
+from trackchain.model.contact import BodyStates, ContactForces, ContactModel
+from trackchain.params import Params
+from trackchain.topology import CONTACT_KINDS
+
+
+def predict_positions(q: np.ndarray, q_t: np.ndarray, q_tt: np.ndarray, h: float) -> np.ndarray:
+    """Coordinates predicted to the end of a step of h s, q + h q_t + h^2/2 q_tt (any shape).
+
+    The lagged contact forces are evaluated there. Under generalized-alpha (spectral radius
+    0.8) a penalty force K x applied this way is dissipative up to omega h = 1.35, like a
+    damping ratio of 0.003, 0.015, 0.055, 0.10 at omega h = 0.3, 0.5, 0.8, 1.0; predicted by
+    q + h q_t only it gains energy at every step (amplitude +1 % a step at omega h = 0.5,
+    +13 % at 1.0), which a stiff contact's damping cannot always remove
+    (tests/model/test_coupling.py)."""
+    return q + h * q_t + (0.5 * h * h) * q_tt
+
+
+def _zero_forces(n_links: int, n_wheels: int) -> ContactForces:
+    z, nk = np.zeros, len(CONTACT_KINDS)
+    return ContactForces(z((nk, n_links, 3)), z((nk, n_links, 3)), z((n_links, 3)),
+                         z((n_links, 3)), z((n_wheels, 3)), z((n_wheels, 3)), z((n_links, 3)))
+
+
+class Runner:
+    """The vehicle, its contact model and the index maps used every step.
+
+    Body arrays are in the order ``topology.moving_bodies``; link arrays in
+    ``topology.link_bodies``; wheel arrays in ``topology.wheel_bodies``."""
+
+    def __init__(self, params: Params, vehicle: Vehicle | None = None) -> None:
+        import exudyn as exu
+
+        self.params = params
+        self.veh = vehicle or build_vehicle(params)
+        self.mbs = self.veh.mbs
+        top = self.topology = self.veh.topology
+        self.contact = ContactModel(params, self.veh.link_props, self.veh.layout)
+        idx = np.array([self.mbs.GetNodeODE2Index(self.veh.nodes[b])
+                        for b in top.moving_bodies])
+        self.coord = idx[:, None] + np.arange(7)
+        # reference coordinates of every body (constant), added to the current displacements
+        self.q_ref = self.mbs.systemData.GetODE2Coordinates(
+            exu.ConfigurationType.Reference)[self.coord]
+        row = {b: i for i, b in enumerate(top.moving_bodies)}
+        self.rows_links = np.array([row[b] for b in top.link_bodies])
+        self.rows_wheels = np.array([row[b] for b in top.wheel_bodies])
+        self.loads = [self.veh.link_loads[b] for b in top.link_bodies] + [
+            self.veh.wheel_loads[b] for b in top.wheel_bodies]
+        self.timing = {"state": 0.0, "contact": 0.0, "loads": 0.0, "record": 0.0}
+        self._loaded = np.ones(len(self.loads), bool)  # loads last set to a non-zero value
+        n_l, n_w = len(top.link_bodies), len(top.wheel_bodies)
+        # largest |force| (kinds, links) N of every step since the last record
+        self.peak = np.zeros((len(CONTACT_KINDS), n_l))
+        self.applied = _zero_forces(n_l, n_w)  # the loads acting over the current step
+
+    def states(self, predict: float = 0.0) -> tuple[np.ndarray, ...]:
+        """Positions (nb, 3), Euler parameters (nb, 4) and their rates of every moving body.
+        With ``predict`` = h the positions are predicted to the step's end by
+        :func:`predict_positions` (velocities are left at t)."""
+        import exudyn as exu
+
+        sd = self.mbs.systemData
+        q = sd.GetODE2Coordinates(exu.ConfigurationType.Current)[self.coord] + self.q_ref
+        qt = sd.GetODE2Coordinates_t(exu.ConfigurationType.Current)[self.coord]
+        if predict:
+            qtt = sd.GetODE2Coordinates_tt(exu.ConfigurationType.Current)[self.coord]
+            q = predict_positions(q, qt, qtt, predict)
+        return q[:, :3], q[:, 3:], qt[:, :3], qt[:, 3:]
+
+    def body_states(self, predict: float = 0.0) -> BodyStates:
+        R, ep, v, ept = self.states(predict)
+        return BodyStates(R, rotation_from_ep(ep), v, omega_global(ep, ept))
+
+    def apply_contact(self, s: BodyStates, dt: float = 0.0) -> ContactForces:
+        """Evaluate the contact forces for the (predicted) states ``s``, to be held for the
+        step ``dt`` s, set the loads and keep the forces as ``applied``."""
+        t0 = time.perf_counter()
+        cf = self.contact.evaluate(s.take(self.rows_links), s.take(self.rows_wheels), dt)
+        np.maximum(self.peak, np.sqrt(np.sum(cf.per_kind**2, -1)), out=self.peak)
+        t1 = time.perf_counter()
+        self.timing["contact"] += t1 - t0
+        forces = np.concatenate([cf.link_force, cf.wheel_force])
+        torques = np.concatenate([cf.link_torque, cf.wheel_torque])
+        loaded = np.any(forces != 0, 1) | np.any(torques != 0, 1)
+        # a load that was zero and stays zero is not set again
+        for i in np.flatnonzero(loaded | self._loaded).tolist():
+            fl, tl = self.loads[i]
+            self.mbs.SetLoadParameter(fl, "loadVector", forces[i].tolist())
+            self.mbs.SetLoadParameter(tl, "loadVector", torques[i].tolist())
+        self._loaded = loaded
+        self.timing["loads"] += time.perf_counter() - t1
+        self.applied = cf
+        return cf

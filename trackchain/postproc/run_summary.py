@@ -1,0 +1,81 @@
+"""summary.json of a vehicle run, from its run record (pure numpy, no Exudyn)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from trackchain.io.schema import RunRecord
+from trackchain.kinematics import rotation_from_ep
+from trackchain.topology import CHASSIS, SIDES
+
+GRAVITY = 9.81  # m/s^2
+
+
+def joint_residual(rec: RunRecord) -> np.ndarray:
+    """Largest pin-position mismatch of the link joints at each record (n,), m."""
+    p = rec.params.link.geometry.pitch
+    com = np.asarray(rec.info.link_center_of_mass_m)
+    top = rec.topology
+    i = np.array([rec.body_row(k) for s in SIDES for k in top.link_joints(s)], int)
+    j = i + 1  # link k + 1 follows link k in the body arrays
+    A = rotation_from_ep(rec.bodies.euler_parameters[:, i])
+    B = rotation_from_ep(rec.bodies.euler_parameters[:, j])
+    R = rec.bodies.position
+    front = R[:, i] + A @ (np.array([p / 2, 0, 0]) - com)
+    rear = R[:, j] + B @ (np.array([-p / 2, 0, 0]) - com)
+    return np.linalg.norm(front - rear, axis=-1).max(axis=1, initial=0.0)
+
+
+def reference_link_peaks(rec: RunRecord) -> dict:
+    """Largest contact force of each kind on the reference link (paper: link 50) over every
+    recorded step, and the end of the output interval where it occurred:
+    {kind: {"force_N": float, "time_s": float or None (never in contact)}} (empty without
+    records)."""
+    if not len(rec.time):
+        return {}
+    lk = rec.link_index(rec.params.track.reference_link)
+    peak = rec.contact.force_peak[:, :, lk]  # (n, kinds)
+    i = np.argmax(peak, axis=0)
+    return {k: {"force_N": float(peak[i[j], j]),
+                "time_s": float(rec.time[i[j]]) if peak[i[j], j] > 0 else None}
+            for j, k in enumerate(rec.kinds)}
+
+
+def run_summary(rec: RunRecord, steps: int, wall_s: float, timing: dict[str, float]) -> dict:
+    """summary.json: the run's numbers (INTERFACE: t_end, steps, wall_s, links,
+    final_chassis_velocity_mps, max_constraint_residual) and the acceleration phase against
+    the slip limit mu g. ``timing``: wall s of the pre-step parts (state, contact, loads,
+    record)."""
+    p, info = rec.params, rec.info
+    t = rec.time
+    vx = rec.bodies.velocity[:, rec.body_row(CHASSIS), 0]
+    target = p.drive.speed * p.sprocket.pitch_radius(p.link.geometry.pitch)
+    reach = np.nonzero(vx >= 0.95 * target)[0]
+    window = (t > p.simulation.settle_time + p.drive.ramp_time) & (vx < 0.8 * target)
+    accel = float(np.polyfit(t[window], vx[window], 1)[0]) if window.sum() > 10 else None
+    t_end = steps * info.dt
+    return {
+        "run_id": info.run_id,
+        "t_end": t_end,
+        "steps": steps,
+        "dt": info.dt,
+        "output_dt": info.output_dt,
+        "records": len(t),
+        "wall_s": wall_s,
+        "contact_s": timing["contact"],
+        "coupling_s": timing["state"] + timing["loads"],
+        "record_s": timing["record"],
+        "solver_s": wall_s - sum(timing.values()),
+        "wall_s_per_simulated_s": wall_s / max(t_end, 1e-9),
+        "links": info.links,
+        "completed": info.completed,
+        "message": info.message,
+        "steady_speed_mps": target,
+        "final_chassis_velocity_mps": float(vx[-1]) if len(vx) else None,
+        "time_to_95pct_s": float(t[reach[0]]) if len(reach) else None,
+        "acceleration_phase_mps2": accel,
+        "slip_limit_mu_g_mps2": p.contact.ground.friction_longitudinal * GRAVITY,
+        "max_constraint_residual": float(joint_residual(rec).max()) if len(t) else None,
+        "reference_link": p.track.reference_link,
+        "reference_link_peak_contact_force": reference_link_peaks(rec),
+    }

@@ -1,0 +1,132 @@
+"""The vehicle's numbering, derived from the parameters (pure Python, no Exudyn).
+
+Bodies (the paper's numbering for 7 lower rollers and 42 links per chain): 1 ground,
+2 chassis, then per side (right, then left) its W = 3 + n_rollers wheels in the order
+sprocket, idler, lower rollers (rear to front), carrier; then the right chain's L links, then
+the left chain's. With W = 10 and L = 42: right wheels 3-12, left wheels 13-22, right links
+23-64, left links 65-106.
+
+Joints: wheel joint b holds wheel b on the chassis; link joint k holds links k and k + 1 of one
+chain (k from the chain's first link to its last but one); each chain is closed between its
+last and first link by a compliant cut joint. Every output that names a body, link or joint
+uses these numbers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+SIDES = ("right", "left")
+WHEEL_KINDS = ("sprocket", "idler", "rollers", "carrier")  # order of the wheels on a side
+CONTACT_KINDS = ("sprocket", "rollers", "carrier", "idler", "ground", "side_stop")
+GROUND = 1
+CHASSIS = 2
+
+
+@dataclass(frozen=True)
+class Topology:
+    """Numbering of a vehicle with ``n_rollers`` lower rollers per side and
+    ``links_per_chain`` links per chain (see the module docstring)."""
+
+    n_rollers: int
+    links_per_chain: int
+
+    @classmethod
+    def of(cls, params) -> Topology:
+        """The topology of a parameter set (:class:`trackchain.params.Params`)."""
+        return cls(params.rollers.count, params.track.links_per_chain)
+
+    @property
+    def wheels_per_side(self) -> int:
+        return 3 + self.n_rollers
+
+    def wheels(self, side: str) -> dict[str, list[int]]:
+        """Body numbers of one side's wheels by kind (``WHEEL_KINDS`` order)."""
+        base = 3 + SIDES.index(side) * self.wheels_per_side
+        return {"sprocket": [base], "idler": [base + 1],
+                "rollers": list(range(base + 2, base + 2 + self.n_rollers)),
+                "carrier": [base + 2 + self.n_rollers]}
+
+    def side_wheels(self, side: str) -> list[int]:
+        """One side's wheel numbers in order: sprocket, idler, rollers, carrier."""
+        return [b for kind in WHEEL_KINDS for b in self.wheels(side)[kind]]
+
+    @cached_property
+    def wheel_bodies(self) -> list[int]:
+        """All wheel numbers, right side then left (the wheel joints' numbers too)."""
+        return [b for side in SIDES for b in self.side_wheels(side)]
+
+    def sprocket(self, side: str) -> int:
+        return self.wheels(side)["sprocket"][0]
+
+    def wheel_kind(self, body: int) -> str:
+        """``sprocket``, ``idler``, ``rollers`` or ``carrier`` for a wheel's body number."""
+        for side in SIDES:
+            for kind, numbers in self.wheels(side).items():
+                if body in numbers:
+                    return kind
+        raise KeyError(f"body {body} is not a wheel")
+
+    def links(self, side: str) -> list[int]:
+        """One chain's link numbers, along the chain."""
+        first = 3 + 2 * self.wheels_per_side + SIDES.index(side) * self.links_per_chain
+        return list(range(first, first + self.links_per_chain))
+
+    @cached_property
+    def link_bodies(self) -> list[int]:
+        """All link numbers, right chain then left (the order of every per-link array)."""
+        return self.links("right") + self.links("left")
+
+    @cached_property
+    def moving_bodies(self) -> list[int]:
+        """Every body but the ground, ascending: 2 ... n_bodies (the order of body arrays)."""
+        return list(range(CHASSIS, self.n_bodies + 1))
+
+    @property
+    def n_bodies(self) -> int:
+        """Bodies including the ground (106 for the paper's vehicle)."""
+        return 2 + 2 * self.wheels_per_side + 2 * self.links_per_chain
+
+    def link_joints(self, side: str) -> list[int]:
+        """Link joint numbers of one chain: joint k between links k and k + 1."""
+        return self.links(side)[:-1]
+
+    @cached_property
+    def joints(self) -> list[int]:
+        """Revolute joint numbers in the order of every per-joint array: the wheel joints,
+        then the link joints of the right and the left chain."""
+        return self.wheel_bodies + self.link_joints("right") + self.link_joints("left")
+
+    def joint_bodies(self, joint: int) -> tuple[int, int]:
+        """The two bodies (body 0, body 1) of a revolute joint: (chassis, wheel) or
+        (link k, link k + 1)."""
+        if joint in self.wheel_bodies:
+            return CHASSIS, joint
+        if joint in self.link_joints("right") or joint in self.link_joints("left"):
+            return joint, joint + 1
+        raise KeyError(f"joint {joint} does not exist")
+
+    def cut_joint(self, side: str) -> tuple[int, int]:
+        """The links a side's cut joint connects: (last link, first link)."""
+        links = self.links(side)
+        return links[-1], links[0]
+
+    def side_of_link(self, link: int) -> str:
+        for side in SIDES:
+            if link in self.links(side):
+                return side
+        raise KeyError(f"body {link} is not a link")
+
+    def link_range(self) -> str:
+        """The allowed link numbers as text, e.g. ``[23, 106]``."""
+        return f"[{self.link_bodies[0]}, {self.link_bodies[-1]}]"
+
+    def check_link(self, link: int, name: str = "link") -> int:
+        """``link`` if it is a link number, else a ParameterError naming ``name``."""
+        from trackchain.errors import ParameterError
+
+        if not (isinstance(link, int) and link in self.link_bodies):
+            raise ParameterError(f"{name} = {link!r}: must be a link number in "
+                                 f"{self.link_range()}")
+        return link
