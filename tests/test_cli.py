@@ -1,4 +1,4 @@
-"""The `trackchain` command line (INTERFACE.md): output fields and exit codes."""
+"""The `trackchain` command line (docs/cli.md): output fields and exit codes."""
 
 import json
 
@@ -48,3 +48,44 @@ def test_help_shows_defaults(capsys):
     with pytest.raises(SystemExit):
         main(["modes", "--help"])
     assert "default: paper" in capsys.readouterr().out
+
+
+def test_version_and_python_m(capsys):
+    import subprocess
+    import sys
+
+    import pytest
+
+    import trackchain
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"trackchain {trackchain.__version__}"
+    out = subprocess.run([sys.executable, "-m", "trackchain", "--version"], capture_output=True,
+                         text=True, check=True).stdout
+    assert out.strip() == f"trackchain {trackchain.__version__}"
+
+
+def _help(command, capsys):
+    import pytest
+
+    with pytest.raises(SystemExit):
+        main([command, "--help"])
+    return " ".join(capsys.readouterr().out.split())
+
+
+def test_help_shows_each_real_default_once(capsys):
+    from trackchain.cli import build_parser
+
+    commands = build_parser()._subparsers._group_actions[0].choices
+    for command in commands:
+        text = _help(command, capsys)
+        assert "default: None" not in text and "default: False" not in text, command
+        for opt in ("--mesh", "--link", "--links", "--modes", "--n"):
+            if f" {opt} " in text:
+                after = text.split(f" {opt} ", 2)[-1]
+                assert after.split(" --")[0].count("default:") == 1, (command, opt)
+    sim = _help("simulate", capsys)
+    assert "t_end of the parameter file, 3.5 s" in sim
+    assert "dt of the parameter file, 0.00025 s" in sim

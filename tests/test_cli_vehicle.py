@@ -1,8 +1,9 @@
-"""`trackchain info`, `simulate` and `figures` (INTERFACE.md): fields, files, exit codes."""
+"""`trackchain info`, `simulate` and `figures` (docs/cli.md): fields, files, exit codes."""
 
 import json
 
 import h5py
+import numpy as np
 import pytest
 
 from trackchain.cli import main
@@ -79,3 +80,95 @@ def test_failed_run_exits_1_and_keeps_its_results(tmp_path, capsys):
     assert not s["completed"]
     r = read_results(out / "results.h5")
     assert not r.info.completed and len(r.time) >= 1
+
+
+def _same_results(a, b):
+    """Every dataset of two results files equal to the bit (the run ids differ)."""
+    from trackchain.io.schema import flatten
+
+    ra, rb = read_results(a), read_results(b)
+    for path, x in flatten(ra).items():
+        np.testing.assert_array_equal(x, flatten(rb)[path], err_msg=path)
+    assert ra.params == rb.params and ra.info.run_id != rb.info.run_id
+
+
+def test_resolved_parameter_file_gives_a_bit_identical_run(tmp_path, capsys, run_dir):
+    """`trackchain params > p.toml && trackchain simulate --config p.toml` is the run without
+    --config (the run_dir fixture)."""
+    assert main(["params"]) == 0
+    cfg = tmp_path / "p.toml"
+    cfg.write_text(capsys.readouterr().out)
+    out = tmp_path / "run"
+    assert main(["simulate", "--config", str(cfg), "--t-end", "0.01", "--out", str(out),
+                 "--no-progress"]) == 0
+    _same_results(run_dir / "results.h5", out / "results.h5")
+
+
+def test_an_existing_run_folder_is_refused_unless_forced(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["simulate", "--t-end", "0.005", "--out", str(out), "--no-progress"]
+    assert main(args) == 0
+    capsys.readouterr()
+    first = read_results(out / "results.h5").info.run_id
+    assert main(["postprocess", str(out), "--modes", "2", "--no-progress"]) == 0
+    assert main(["figures", str(out), "--no-progress"]) == 0
+    (out / "notes.txt").write_text("the user's own file")
+    assert main(args) == 2
+    assert "--force" in capsys.readouterr().err
+    assert read_results(out / "results.h5").info.run_id == first  # untouched
+    assert main(args + ["--force"]) == 0
+    assert read_results(out / "results.h5").info.run_id != first
+    # the files derived from the old run are gone, the user's file stays
+    assert not (out / "postproc.h5").exists() and not (out / "postproc_summary.json").exists()
+    assert not list(out.glob("static_*.vtu")) and not list((out / "figures").glob("*.png"))
+    assert (out / "notes.txt").read_text() == "the user's own file"
+
+
+def test_figures_refuse_a_postproc_file_of_another_run(tmp_path, capsys):
+    import shutil
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    for d in (a, b):
+        assert main(["simulate", "--t-end", "0.005", "--out", str(d), "--no-progress"]) == 0
+    assert main(["postprocess", str(a), "--modes", "2", "--no-progress"]) == 0
+    shutil.copy(a / "postproc.h5", b / "postproc.h5")
+    capsys.readouterr()
+    assert main(["figures", str(b), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "postproc.h5: computed from run" in err and "postprocess --force" in err
+
+
+@pytest.mark.parametrize("rollers", [5, 7])
+def test_other_roller_counts_run_end_to_end(tmp_path, capsys, rollers):
+    """Reference: the counting rules (topology): with n rollers a side the vehicle has
+    2 + 2 (3 + n) + 84 bodies and 2 (3 + n) + 82 revolute joints, 5 equations each."""
+    cfg = tmp_path / "p.toml"
+    cfg.write_text(f"[rollers]\ncount = {rollers}\n")
+    assert main(["info", "--config", str(cfg), "--json"]) == 0
+    c = json.loads(capsys.readouterr().out)
+    wheels = 2 * (3 + rollers)
+    assert c["bodies"] == 2 + wheels + 84
+    assert c["revolute_joints"] == wheels + 82
+    assert c["constraint_equations"] == 5 * (wheels + 82)
+    out = tmp_path / "run"
+    assert main(["simulate", "--config", str(cfg), "--t-end", "0.005", "--out", str(out),
+                 "--no-progress"]) == 0
+    first_link = 3 + wheels
+    assert main(["postprocess", str(out), "--modes", "2", "--link", str(first_link + 27),
+                 "--no-progress"]) == 0
+    assert main(["figures", str(out), "--link", str(first_link + 27), "--no-progress"]) == 0
+    rec = read_results(out / "results.h5")
+    assert rec.bodies.position.shape[1] == c["bodies"] - 1
+    assert list(rec.contact.link_number) == list(range(first_link, first_link + 84))
+    s = json.loads((out / "summary.json").read_text())
+    assert s["completed"] and s["max_constraint_residual"] < 1e-8
+    assert main(["postprocess", str(out), "--force", "--link", str(first_link - 1)]) == 2
+    assert f"link = {first_link - 1}: must be a link number in [{first_link}, " in (
+        capsys.readouterr().err)
+
+
+def test_summary_states_the_step_and_the_end_time_used(run_dir):
+    s = json.loads((run_dir / "summary.json").read_text())
+    assert s["dt"] == 2.5e-4 and s["t_end"] == 0.01 and s["steps"] == 40
+    assert s["records"] == 11
+    assert s["run_id"] == read_results(run_dir / "results.h5").info.run_id

@@ -1,4 +1,4 @@
-"""Euler-parameter kinematics (MODEL.md section 1). References: the identities of the
+"""Euler-parameter kinematics (docs/model.md section 1). References: the identities of the
 definitions (G-bar G-bar^T = 4 I, omega = A omega-bar, A orthonormal) and, independent of
 G, the angular velocity from the rotation's finite difference, skew(omega) = A_dot A^T."""
 

@@ -91,3 +91,79 @@ def test_parameters_are_frozen():
     g = load_params().link.geometry
     with pytest.raises(AttributeError):
         g.pitch = 0.2  # type: ignore[misc]
+
+
+def test_a_partial_file_is_an_overlay_on_the_packaged_vehicle(tmp_path):
+    """Reference: the packaged file. A file with one key changes that key only (before
+    2026-12-16 the keys it left out fell back to uncalibrated dataclass defaults)."""
+    f = tmp_path / "p.toml"
+    f.write_text("[chassis]\nmass = 12000\n")
+    p, ref = load_params(f), load_params()
+    assert p.chassis.mass == 12000.0
+    assert p == with_changes(ref, chassis__mass=12000.0)
+    assert p.link == ref.link  # the calibrated link geometry, not a second default
+
+
+def test_no_dataclass_field_has_a_default():
+    """One source of defaults: the packaged TOML file."""
+    import dataclasses
+
+    from trackchain.params import Params
+
+    def walk(cls):
+        for f in dataclasses.fields(cls):
+            assert f.default is dataclasses.MISSING, f"{cls.__name__}.{f.name}"
+            assert f.default_factory is dataclasses.MISSING, f"{cls.__name__}.{f.name}"
+            if dataclasses.is_dataclass(f.type) or isinstance(f.type, str):
+                import typing
+
+                hint = typing.get_type_hints(cls)[f.name]
+                if dataclasses.is_dataclass(hint):
+                    walk(hint)
+
+    walk(Params)
+
+
+def test_an_incomplete_parameter_set_is_refused():
+    import dataclasses
+
+    from trackchain.params import params_from_dict
+
+    data = dataclasses.asdict(load_params())
+    del data["sprocket"]["teeth"]
+    with pytest.raises(ParameterError, match=r"missing parameter sprocket\.teeth"):
+        params_from_dict(data)
+
+
+def test_a_table_given_as_a_value_is_refused(tmp_path):
+    f = tmp_path / "p.toml"
+    f.write_text("chassis = 3\n")
+    with pytest.raises(ParameterError, match=r"chassis: must be a table"):
+        load_params(f)
+
+
+@pytest.mark.parametrize("overlay", ["", "[rollers]\ncount = 5\n[drive]\nspeed = -7.25\n"])
+def test_to_toml_loads_back_to_identical_parameters(tmp_path, overlay):
+    from trackchain.params import to_toml
+
+    src = tmp_path / "in.toml"
+    src.write_text(overlay)
+    p = load_params(src)
+    out = tmp_path / "out.toml"
+    out.write_text(to_toml(p, "a header\nof two lines"))
+    assert load_params(out) == p
+    import tomllib
+
+    assert tomllib.loads(out.read_text())["rollers"]["count"] == p.rollers.count
+
+
+def test_params_command_prints_the_resolved_file(tmp_path, capsys):
+    from trackchain.cli import main
+
+    f = tmp_path / "p.toml"
+    f.write_text("[chassis]\nmass = 12000\n")
+    assert main(["params", "--config", str(f)]) == 0
+    out = tmp_path / "resolved.toml"
+    out.write_text(capsys.readouterr().out)
+    assert load_params(out) == load_params(f)
+    assert "mass = 12000.0" in out.read_text()

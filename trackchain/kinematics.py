@@ -1,4 +1,4 @@
-"""Rigid-body kinematics with Euler parameters (MODEL.md section 1), pure numpy.
+"""Rigid-body kinematics with Euler parameters (docs/model.md section 1), pure numpy.
 
 theta = [e0, e1, e2, e3]; A (body -> global); G-bar with omega-bar = G-bar theta_dot,
 alpha-bar = G-bar theta_ddot, G-bar G-bar^T = 4 I.

@@ -197,7 +197,7 @@ class Link:
 
 
 # --------------------------------------------------------------------------------------------
-# Vehicle (MODEL.md sections 2-3)
+# Vehicle (docs/model.md sections 2 and 14)
 # --------------------------------------------------------------------------------------------
 def _check_positive_fields(obj: Any, prefix: str, skip: tuple[str, ...] = ()) -> None:
     for f in dataclasses.fields(obj):

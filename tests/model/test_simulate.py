@@ -117,3 +117,60 @@ def test_wheels_do_not_chatter_at_rest():
     d = np.diff(wz, axis=0)
     reversals = (np.sign(d[1:]) != np.sign(d[:-1])).mean(axis=0)
     assert reversals.max() < 0.15, reversals.round(2)
+
+
+def test_record_times_are_the_times_of_their_states():
+    """Reference: free fall. The whole vehicle is lifted 1 m (an initial displacement of
+    every body), so until it lands (after 0.45 s) it falls as one rigid body: at record time t
+    the chassis is at y0 + 1 - g t^2 / 2 with velocity -g t. A record labelled with the
+    pre-step function's time (the end of the coming step) is off by g t h = 4.9e-5 m and
+    g h = 2.5e-3 m/s at t = 0.02 s."""
+    import exudyn as exu
+
+    r = Runner(P)
+    sd = r.mbs.systemData
+    q0 = np.array(sd.GetODE2Coordinates(exu.ConfigurationType.Initial))
+    q0[r.coord[:, 1]] += 1.0
+    sd.SetODE2Coordinates(q0.tolist(), exu.ConfigurationType.Initial)
+    rec = run(P, t_end=0.02, progress=False, runner=r).record
+    t = rec.time
+    assert t[0] == 0.0 and t[-1] == pytest.approx(0.02, abs=1e-15)
+    ch = rec.body_row(2)
+    y0 = rec.bodies.position[0, ch, 1]
+    assert np.abs(rec.contact.force_global).max() < 1e-3  # N: in the air (wheels touch)
+    np.testing.assert_allclose(rec.bodies.position[:, ch, 1], y0 - 9.81 * t**2 / 2,
+                               atol=2e-6)
+    np.testing.assert_allclose(rec.bodies.velocity[:, ch, 1], -9.81 * t, atol=1e-4)
+    np.testing.assert_allclose(rec.bodies.acceleration[1:, :, 1], -9.81, atol=1e-4)
+
+
+def test_the_drive_is_prescribed_for_the_step_it_acts_in():
+    """Reference: the drive law. The velocity-level drive holds at the end of each step, so
+    at each record the sprocket's speed relative to the chassis is drive_speed(t) of that
+    record's time. Here the ramp is 10 ms long: prescribed one step ahead, the speed would
+    lead the law by up to its slope times h = 0.39 rad/s."""
+    from trackchain.model.assembly import drive_speed
+
+    p = with_changes(P, simulation__settle_time=0.002, drive__ramp_time=0.01,
+                     simulation__output_dt=P.simulation.dt)
+    rec = run(p, t_end=0.015, progress=False).record
+    w = rec.bodies.angular_velocity_body[:, :, 2]
+    rel = w[:, rec.body_row(rec.topology.sprocket("right"))] - w[:, rec.body_row(2)]
+    law = np.array([drive_speed(p, t) for t in rec.time])
+    ahead = np.array([drive_speed(p, t + p.simulation.dt) for t in rec.time])
+    assert np.abs(ahead - law).max() > 0.3
+    np.testing.assert_allclose(rel[1:], law[1:], atol=1e-4)
+
+
+def test_euler_parameters_are_stored_as_integrated():
+    """The file keeps the solver's Euler parameters, so the normalisation constraint can be
+    checked from it: |theta| - 1 is small but not rounded away."""
+    import exudyn as exu
+
+    r = Runner(P)
+    rec = run(P, t_end=0.01, progress=False, runner=r).record
+    sd = r.mbs.systemData
+    q = np.asarray(sd.GetODE2Coordinates(exu.ConfigurationType.Current))[r.coord] + r.q_ref
+    np.testing.assert_array_equal(rec.bodies.euler_parameters[-1], q[:, 3:])
+    norm = np.linalg.norm(rec.bodies.euler_parameters, axis=-1)
+    assert np.abs(norm - 1).max() < 1e-6

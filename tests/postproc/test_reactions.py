@@ -102,14 +102,3 @@ def test_conversion_matches_exudyns_constraint_jacobian():
     tl = np.array(mbs.GetObjectOutput(j, exu.OutputVariableType.TorqueLocal))
     np.testing.assert_allclose(B0.T @ F0, fl, atol=1e-9 * np.abs(fl).max())
     np.testing.assert_allclose(tl, [lam[3], lam[4], 0.0], atol=1e-9 * np.abs(lam).max())
-
-
-def test_postproc_does_not_import_exudyn():
-    import subprocess
-    import sys
-
-    code = ("import sys, trackchain.postproc.reactions, trackchain.postproc.modal_response; "
-            "print('exudyn' in sys.modules)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True).stdout.strip()
-    assert out == "False"

@@ -67,3 +67,19 @@ def test_bench_postproc_small(tmp_path):
     assert load("bench").main(["--meshes", "--postproc-steps", "50", "--out", str(out)]) == 0
     pp = json.loads(out.read_text())["postproc"]
     assert pp["duhamel_recursive_all_s"] > 0 and pp["speed_ratio_recursive_over_simpson"] > 0
+
+
+def test_docs_results_md_is_generated_from_the_schema(tmp_path):
+    """docs/results.md documents every dataset and attribute of both files: it is the output
+    of scripts/write_docs.py (run it after changing trackchain/io/schema.py)."""
+    from trackchain.io.schema import PostprocRecord, RunRecord, attribute_names, datasets
+
+    out = tmp_path / "results.md"
+    assert load("write_docs").main(["--out", str(out)]) == 0
+    committed = (SCRIPTS.parent / "docs" / "results.md").read_text()
+    assert out.read_text() == committed
+    for cls in (RunRecord, PostprocRecord):
+        for path, _ in datasets(cls):
+            assert f"| `{path}` |" in committed
+        for _, name, _ in attribute_names(cls):
+            assert f"| `{name}` |" in committed

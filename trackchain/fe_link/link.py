@@ -124,7 +124,7 @@ class LinkAnalysis:
     kinds: list[str]
 
     def summary(self) -> dict:
-        """The JSON record of ``trackchain modes`` (INTERFACE.md)."""
+        """The JSON record of ``trackchain modes`` (docs/cli.md)."""
         ref = paper_reference()["table1_link_natural_frequencies_hz"]
         n = len(self.modes.frequencies_hz)
         p = self.fe.props

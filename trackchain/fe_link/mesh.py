@@ -1,11 +1,11 @@
 """Structured hex8 mesh of the track link, with named node sets and named picks.
 
-The solid is the union of a shoe plate, its grousers and two offset rails (MODEL.md section 3),
-meshed on one tensor grid of x, y and z lines that contains every feature boundary. Each pin
-boss is a square block of side 2*boss_half_size around its bore, meshed as an O-grid whose
-outer nodes are the grid nodes on the square, so the two parts share nodes without hanging
-nodes. Grid lines closer than ``SNAP`` are merged (the feature of higher priority keeps its
-position), which keeps slivers out of the mesh.
+The solid is the union of a shoe plate, its grousers and two offset rails (docs/model.md
+section 10), meshed on one tensor grid of x, y and z lines that contains every feature
+boundary. Each pin boss is a square block of side 2*boss_half_size around its bore, meshed as
+an O-grid whose outer nodes are the grid nodes on the square, so the two parts share nodes
+without hanging nodes. Grid lines closer than ``SNAP`` are merged (the feature of higher
+priority keeps its position), which keeps slivers out of the mesh.
 
 Everything is in the link frame (see :class:`trackchain.params.LinkGeometry`), metres.
 """

@@ -19,6 +19,8 @@ import numpy as np
 from trackchain.errors import FileFormatError, InputError
 from trackchain.io.files import atomic_path
 from trackchain.io.schema import (
+    CHUNK_ROWS,
+    COMPRESS_ABOVE,
     FORMAT_VERSION,
     POSTPROC_FORMAT,
     RESULTS_FORMAT,
@@ -31,9 +33,6 @@ from trackchain.io.schema import (
     flatten,
     to_json,
 )
-
-CHUNK_ROWS = 64  # records per chunk of the time-indexed datasets
-COMPRESS_ABOVE = 4096  # values: smaller datasets are stored plainly
 
 
 def _write(path: str | Path, fmt: str, record) -> Path:

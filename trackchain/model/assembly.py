@@ -234,7 +234,7 @@ def _add_contact_loads(veh: Vehicle) -> None:
 
 
 def system_counts(veh: Vehicle) -> dict:
-    """Counts read from the built Exudyn system (INTERFACE.md ``trackchain info``)."""
+    """Counts read from the built Exudyn system (docs/cli.md, ``trackchain info``)."""
     mbs = veh.mbs
     n_objects = mbs.systemData.NumberOfObjects()
     revolute, ground, cut, rigid = 0, 0, 0, 0

@@ -1,6 +1,6 @@
 """Initial layout of the vehicle: wheel positions and the wrap of each chain (pure numpy).
 
-All in the global frame at t = 0 (MODEL.md section 1): X forward, Y up, Z lateral, ground at
+All in the global frame at t = 0 (docs/model.md section 1): X forward, Y up, Z lateral, ground at
 Y = 0. Both chains share the same side view (X, Y); they sit at Z = -gauge/2 (right) and
 +gauge/2 (left).
 

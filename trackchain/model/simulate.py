@@ -97,7 +97,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
                 return False
             if k % out_every == 0:
                 take_record(k)
-            set_drive(r.veh, (k + 1) * h)  # the drive constraint holds at the step's end
+            set_drive(r.veh, t_next)  # the drive constraint holds at the step's end
             r.apply_contact(s, h)
         except KeyboardInterrupt:
             state["fail"] = f"interrupted by the user (Ctrl-C) at t = {k * h:.5f} s"

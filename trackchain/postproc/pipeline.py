@@ -1,5 +1,5 @@
 """The post-processing of one link of a saved run: reactions, modal forces by origin, modal
-response (dynamic) and the static approach, element stresses (MODEL.md sections 6-10).
+response (dynamic) and the static approach, element stresses (docs/model.md sections 9-13).
 
 Dynamic: P'' + 2 zeta w P' + w^2 P = Q with all origins (Duhamel, exact recurrence).
 Static (the paper's comparison): P = Q / w^2 with the contact, joint and gravity forces only

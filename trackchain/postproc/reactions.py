@@ -3,10 +3,10 @@
 Exudyn's revolute joint (``ObjectJointRevoluteZ``) has five multipliers per joint: three for
 the position constraint and two for the orientation constraints z0 . x1 = 0 and
 z0 . y1 = 0 (z0 the pin axis of the joint frame on body 0, x1, y1 the other two axes of the
-joint frame on body 1; MODEL.md Eq. 37 names the bodies the other way round). Checked against
+joint frame on body 1; the paper's Eq. 37 names the bodies the other way round). Checked against
 Exudyn's own C_q^T lambda to 1e-11 (tests/postproc/test_reactions.py), the convention is:
 
-- the generalized constraint force on a body is Q_c = -C_q^T lambda (MODEL.md section 6);
+- the generalized constraint force on a body is Q_c = -C_q^T lambda (docs/model.md section 9);
 - the position multipliers are the force on body 0, global: F_0 = lambda[0:3], F_1 = -F_0;
 - the orientation multipliers give the moment on body 0 (global, about the joint point)
   M_0 = lambda[3] x1 x z0 + lambda[4] y1 x z0, M_1 = -M_0.
@@ -61,7 +61,7 @@ def reaction_from_generalized(Q_R: np.ndarray, Q_theta: np.ndarray, ep: np.ndarr
 def revolute_jacobian(ep_i: np.ndarray, ep_j: np.ndarray, u_i: np.ndarray, u_j: np.ndarray,
                       v_j: np.ndarray, v1_i: np.ndarray, v2_i: np.ndarray
                       ) -> tuple[np.ndarray, np.ndarray]:
-    """Rigid revolute-joint Jacobian (Eq. 42, MODEL.md section 5): C_q^i, C_q^j (5, 7) for
+    """Rigid revolute-joint Jacobian (Eq. 42, docs/model.md section 8): C_q^i, C_q^j (5, 7) for
     C = [r_P^i - r_P^j; v1^i . v^j; v2^i . v^j], coordinates [R, theta] of each body.
 
     u_i, u_j: joint point in each body frame; v_j: pin axis on body j; v1_i, v2_i: two axes

@@ -42,7 +42,7 @@ def reference_link_peaks(rec: RunRecord) -> dict:
 
 
 def run_summary(rec: RunRecord, steps: int, wall_s: float, timing: dict[str, float]) -> dict:
-    """summary.json: the run's numbers (INTERFACE: t_end, steps, wall_s, links,
+    """summary.json: the run's numbers (docs/cli.md: t_end, steps, wall_s, links,
     final_chassis_velocity_mps, max_constraint_residual) and the acceleration phase against
     the slip limit mu g. ``timing``: wall s of the pre-step parts (state, contact, loads,
     record)."""

@@ -1,0 +1,121 @@
+"""results.h5 and postproc.h5: the description, the round trip, and a clear one-line refusal
+of every kind of bad file (exit status 2 on the command line).
+
+Reference: the run record's description (trackchain.io.schema): every dataset it names is
+written, read back unchanged and checked; a file lacking any one of them, or of another
+format, version or shape, is refused with a message naming the file and the defect.
+"""
+
+import shutil
+
+import h5py
+import numpy as np
+import pytest
+
+from trackchain.cli import main
+from trackchain.errors import FileFormatError
+from trackchain.io.results import read_postproc, read_results
+from trackchain.io.schema import PostprocRecord, RunRecord, datasets, flatten
+from trackchain.jobs import checked_params, postprocess_job, simulate_job
+from trackchain.params import load_params
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "run"
+    simulate_job(checked_params(load_params(), 0.005, None), out, progress=False)
+    postprocess_job(out, 50, 3)
+    return out
+
+
+def _copy(run_dir, tmp_path, name):
+    d = tmp_path / "copy"
+    shutil.copytree(run_dir, d)
+    return d, d / name
+
+
+def test_round_trip_holds_every_dataset(run_dir):
+    rec = read_results(run_dir / "results.h5")
+    with h5py.File(run_dir / "results.h5") as f:
+        for path, spec in datasets(RunRecord):
+            stored = f[path][()]
+            got = flatten(rec)[path]
+            if spec.dtype == "str":
+                assert [s.decode() for s in stored] == list(got)
+            else:
+                np.testing.assert_array_equal(stored, got)
+            assert f[path].attrs["unit"] == spec.unit
+    assert len(rec.info.run_id) == 32
+    assert read_postproc(run_dir / "postproc.h5").info.run_id == rec.info.run_id
+
+
+def test_bulk_datasets_are_chunked_and_compressed(run_dir):
+    with h5py.File(run_dir / "results.h5") as f:
+        d = f["contact/force_global"]
+        assert d.compression == "gzip" and d.shuffle and d.chunks[0] <= 64
+
+
+def _refused(path, match, capsys, command):
+    with pytest.raises(FileFormatError, match=match):
+        (read_results if path.name == "results.h5" else read_postproc)(path)
+    assert main(command) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(path) in err, err
+    return err
+
+
+@pytest.mark.parametrize("name", ["results.h5", "postproc.h5"])
+@pytest.mark.parametrize("damage, match", [
+    ("empty", "empty file"),
+    ("text", "not an HDF5 file"),
+    ("truncated", "truncated or damaged"),
+    ("version", "incompatible format version 1"),
+    ("format", "not a trackchain-"),
+])
+def test_bad_files_give_one_line_and_exit_2(run_dir, tmp_path, capsys, name, damage, match):
+    d, path = _copy(run_dir, tmp_path, name)
+    if damage == "empty":
+        path.write_bytes(b"")
+    elif damage == "text":
+        path.write_text("time,x\n0,1\n")
+    elif damage == "truncated":
+        path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    else:
+        with h5py.File(path, "a") as f:
+            if damage == "version":
+                f.attrs["version"] = 1
+            else:
+                f.attrs["format"] = "something-else"
+    _refused(path, match, capsys, ["figures", str(d), "--no-progress"])
+
+
+@pytest.mark.parametrize("dataset", [p for p, _ in datasets(RunRecord)])
+def test_every_results_dataset_is_checked(run_dir, tmp_path, capsys, dataset):
+    d, path = _copy(run_dir, tmp_path, "results.h5")
+    with h5py.File(path, "a") as f:
+        del f[dataset]
+    _refused(path, f"missing dataset {dataset}$", capsys,
+             ["postprocess", str(d), "--force", "--no-progress"])
+
+
+@pytest.mark.parametrize("dataset", [p for p, _ in datasets(PostprocRecord)])
+def test_every_postproc_dataset_is_checked(run_dir, tmp_path, capsys, dataset):
+    d, path = _copy(run_dir, tmp_path, "postproc.h5")
+    with h5py.File(path, "a") as f:
+        del f[dataset]
+    _refused(path, f"missing dataset {dataset}$", capsys, ["figures", str(d), "--no-progress"])
+
+
+def test_a_misshapen_dataset_is_refused(run_dir, tmp_path, capsys):
+    d, path = _copy(run_dir, tmp_path, "results.h5")
+    with h5py.File(path, "a") as f:
+        a = f["contact/force_global"][()]
+        del f["contact/force_global"]
+        f["contact/force_global"] = a[:, :, :10]
+    _refused(path, r"dataset contact/force_global has shape \(\d+, 6, 10, 3\), expected "
+             r"\(\d+, 6, 84, 3\)", capsys, ["figures", str(d), "--no-progress"])
+
+
+def test_a_missing_file_is_bad_input(tmp_path, capsys):
+    assert main(["figures", str(tmp_path), "--no-progress"]) == 2
+    assert "no such results file" in capsys.readouterr().err
