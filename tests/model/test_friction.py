@@ -90,3 +90,30 @@ def test_longitudinal_friction_is_mu_fn_against_a_longitudinal_slip(pressed):
         # |F_x| = mu_x F_n cos(slip angle) per point, the slip angle below 0.1 rad
         assert abs(fx) == pytest.approx(mu_x * fn, rel=0.01)
     assert checked >= 10
+
+
+def test_recorded_ground_friction_opposes_each_links_recorded_slip():
+    """The same on a run's records: a short drive (settled 20 ms, then the sprockets ramped
+    in 20 ms) makes the tracks slip on the ground (the vehicle accelerates at the slip limit).
+    For every record and every link in ground contact whose grouser points slip faster than
+    10 times the regularisation speed, the recorded ground force's tangential part takes power
+    out of the slip computed from the recorded velocity and angular velocity."""
+    from trackchain.kinematics import rotation_from_ep
+    from trackchain.model.simulate import run
+    from trackchain.params import with_changes
+
+    p = with_changes(P, simulation__settle_time=0.02, drive__ramp_time=0.02)
+    rec = run(p, t_end=0.08, progress=False).record
+    rows = [rec.body_row(b) for b in rec.contact.link_number]
+    A = rotation_from_ep(rec.bodies.euler_parameters[:, rows])  # (n, L, 3, 3)
+    w = np.einsum("tlij,tlj->tli", A, rec.bodies.angular_velocity_body[:, rows])  # global
+    pts = ground_point_targets(P.link.geometry) - rec.info.link_center_of_mass_m
+    r = np.einsum("tlij,pj->tlpi", A, pts)
+    v = rec.bodies.velocity[:, rows, None] + np.cross(w[:, :, None], r)
+    slip = v * [1.0, 0.0, 1.0]  # (n, L, 9, 3)
+    g = rec.contact.force_global[:, KINDS.index("ground")]  # (n, L, 3)
+    fast = (g[..., 1] > 0) & (np.linalg.norm(slip, axis=-1).min(-1)
+                              > 10 * P.contact.friction_regularisation)
+    assert fast.sum() > 100  # many slipping link-records
+    power = np.einsum("tli,tli->tl", g * [1.0, 0.0, 1.0], slip.mean(2))[fast]
+    assert np.all(power < 0), f"{(power >= 0).sum()} of {power.size} link-records gain power"

@@ -192,7 +192,8 @@ def build_layout(params: Params) -> Layout:
         raise ParameterError(
             f"track.links_per_chain = {n}: a chain of {n} x {p:g} m = {length:.3f} m is too "
             f"short to wrap the sprocket, idler and {rr.count} rollers (needs more than "
-            f"{make_path(d_min).length:.3f} m)")
+            f"{make_path(d_min).length:.3f} m): give more links or fewer rollers "
+            f"(rollers.count = {rr.count})")
     d_max = length / 2
     d = brentq(closure, d_min, d_max, xtol=1e-13)
     path = make_path(d)
