@@ -19,6 +19,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from trackchain.cli import HelpFormatter
 from trackchain.fe_link import assembly, hex8, modal
 from trackchain.fe_link.link import mass_properties
 from trackchain.fe_link.mesh import build_link_mesh
@@ -141,7 +142,7 @@ def bench_postproc(n_steps: int = 3500, n_links: int = 84, n_modes: int = 10) ->
 
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                 formatter_class=HelpFormatter)
     ap.add_argument("--meshes", nargs="*", default=list(MESH_NAMES), choices=MESH_NAMES)
     ap.add_argument("--n", type=int, default=20, help="elastic modes to compute")
     ap.add_argument("--repeat", type=int, default=3, help="best of this many runs")

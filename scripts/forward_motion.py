@@ -12,13 +12,13 @@ import json
 import sys
 from collections.abc import Sequence
 
+from trackchain.cli import HelpFormatter
 from trackchain.errors import InputError
 from trackchain.jobs import (
     checked_params,
     default_out,
     figures_job,
     postprocess_job,
-    prepare_run_dir,
     simulate_job,
 )
 from trackchain.params import load_params
@@ -27,7 +27,7 @@ from trackchain.topology import Topology
 
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                 formatter_class=HelpFormatter)
     ap.add_argument("--config", default=None, help="parameter file (default: paper vehicle)")
     ap.add_argument("--links", default="rigid", help="link model: rigid")
     ap.add_argument("--t-end", type=float, default=None, help="simulated time, s")
@@ -41,16 +41,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--no-postprocess", action="store_true", help="skip the post-processing")
     args = ap.parse_args(argv)
     out = args.out or default_out("forward_motion")
-    try:
+    progress = not args.no_progress
+    try:  # every input (parameters, link, run folder) is checked before the run
         params = checked_params(load_params(args.config), args.t_end, args.dt, args.links)
         Topology.of(params).check_link(args.link)
-        if not args.force:
-            prepare_run_dir(out, False)  # refuse an existing run before any work
+        summary = simulate_job(params, out, progress=progress, force=args.force)
     except InputError as exc:
         print(f"forward_motion: bad input: {exc}", file=sys.stderr)
         return 2
-    progress = not args.no_progress
-    summary = simulate_job(params, out, progress=progress, force=args.force)
     if summary["completed"] and not args.no_postprocess:
         post = postprocess_job(out, args.link, force=True, progress=progress)
         summary["postprocess"] = post["elements"]

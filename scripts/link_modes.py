@@ -11,17 +11,18 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from trackchain.cli import format_modes_table
+from trackchain.cli import HelpFormatter, format_modes_table
+from trackchain.errors import InputError
 from trackchain.fe_link.link import analyse_link
 from trackchain.io.files import write_json
 from trackchain.io.vtu import write_mesh_vtu
-from trackchain.params import MESH_NAMES, ParameterError, load_params
+from trackchain.params import MESH_NAMES, load_params
 from trackchain.visuals.link import draw_mesh, draw_modes
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                 formatter_class=HelpFormatter)
     ap.add_argument("--config", default=None, help="parameter file (default: paper vehicle)")
     ap.add_argument("--mesh", default="paper", help=f"{'|'.join(MESH_NAMES)}")
     ap.add_argument("--n", type=int, default=10, help="number of elastic modes")
@@ -31,7 +32,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         params = load_params(args.config)
         params.link.mesh.get(args.mesh)
         result = analyse_link(params.link, args.mesh, args.n)
-    except ParameterError as exc:
+    except InputError as exc:
         print(f"link_modes: bad input: {exc}", file=sys.stderr)
         return 2
     out = Path(args.out)

@@ -18,7 +18,7 @@ from trackchain.errors import InputError
 from trackchain.params import MESH_NAMES, load_params, to_toml
 
 
-class _Help(argparse.HelpFormatter):
+class HelpFormatter(argparse.HelpFormatter):
     """Shows an option's default once, and only where it has one (not None, not a flag)."""
 
     def _get_help_string(self, action: argparse.Action) -> str:
@@ -30,7 +30,7 @@ class _Help(argparse.HelpFormatter):
 
 
 def _parser(sub, name: str, help_: str) -> argparse.ArgumentParser:
-    return sub.add_parser(name, help=help_, description=help_, formatter_class=_Help)
+    return sub.add_parser(name, help=help_, description=help_, formatter_class=HelpFormatter)
 
 
 def _add_config(p: argparse.ArgumentParser) -> None:
@@ -152,12 +152,10 @@ def _add_simulate(sub) -> None:
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """``trackchain simulate``: results.h5 and summary.json; exit 1 if the run failed."""
-    from trackchain.jobs import checked_params, default_out, prepare_run_dir, simulate_job
+    from trackchain.jobs import checked_params, default_out, simulate_job
 
     params = checked_params(load_params(args.config), args.t_end, args.dt, args.links)
     out = args.out or default_out("simulate")
-    if not args.force:
-        prepare_run_dir(out, False)  # refuse an existing run before building anything
     summary = simulate_job(params, out, progress=not args.no_progress, force=args.force)
     print(json.dumps({k: summary[k] for k in ("run_id", "completed", "message", "t_end",
                                               "wall_s", "final_chassis_velocity_mps")},

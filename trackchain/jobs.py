@@ -92,6 +92,7 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
     """``postproc.h5`` and ``postproc_summary.json`` in ``run_dir`` from its results.h5."""
     from trackchain.io.results import write_postproc
     from trackchain.postproc.pipeline import (
+        STAGES,
         postprocess_link,
         snapshot_summary,
         summary,
@@ -102,14 +103,31 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
     targets = [run_dir / POSTPROC, run_dir / POSTPROC_SUMMARY]
     if not force and any(p.exists() for p in targets):
         raise InputError(f"{run_dir}: postproc files exist; pass --force to overwrite them")
+    bar = _bar(progress, "postprocess", 2 + len(STAGES))
+    bar.set_postfix_str("reading results")
     rec = _read_run(run_dir, link)
-    post = postprocess_link(rec, link, n_modes, all_links=True, progress=progress)
+
+    def stage(name: str) -> None:
+        bar.update(1)
+        bar.set_postfix_str(name)
+
+    post = postprocess_link(rec, link, n_modes, all_links=True, stage=stage)
+    stage("writing")
     s = {"run_id": rec.info.run_id, **summary(post),
          "static_snapshots": snapshot_summary(post)}
     write_postproc(targets[0], to_record(post, rec.info.run_id, s))
     write_json(targets[1], s)
     _write_snapshots_vtu(run_dir, rec.params, {k: v[3] for k, v in post.snapshots.items()})
+    bar.update(1)
+    bar.close()
     return s
+
+
+def _bar(show: bool, desc: str, total: int | None = None):
+    """A tqdm progress bar on stderr, disabled unless ``show``."""
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, disable=not show, mininterval=0.5)
 
 
 def _write_snapshots_vtu(run_dir: Path, params: Params, von_mises: dict) -> None:
@@ -139,11 +157,7 @@ def figures_job(run_dir: str | Path, link: int = 50, progress: bool = False) -> 
             raise FileFormatError(
                 f"{run_dir / POSTPROC}: computed from run {pp.info.run_id}, but "
                 f"{RESULTS} holds run {rec.info.run_id}; run postprocess --force")
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(desc="figures", unit="fig")
+    bar = _bar(progress, "figures")
     paths = vehicle_figures(rec, run_dir / FIGURES, link, bar)
     if pp is not None:
         from trackchain.fe_link.link import build_link
@@ -151,6 +165,5 @@ def figures_job(run_dir: str | Path, link: int = 50, progress: bool = False) -> 
 
         mesh = build_link(rec.params.link, "paper").mesh
         paths += postproc_figures(pp, run_dir / FIGURES, mesh, bar)
-    if bar is not None:
-        bar.close()
+    bar.close()
     return paths

@@ -8,6 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
+G = 9.81  # m/s^2, gravity's magnitude
+GRAVITY = np.array([0.0, -G, 0.0])  # m/s^2, global (Y up)
+
 
 def rotation_from_ep(ep: np.ndarray) -> np.ndarray:
     """Rotation matrices (n, 3, 3) body->global from Euler parameters (n, 4) (normalised)."""

@@ -357,9 +357,7 @@ def build(cls: type, arrays: dict[str, np.ndarray], info: Any, prefix: str = "")
             kwargs[f.name] = build(hints[f.name], arrays, None, f"{prefix}{f.name}/")
         else:
             kwargs[f.name] = arrays[f"{prefix}{f.name}"]
-    if "info" in {f.name for f in dataclasses.fields(cls)}:
-        return cls(**kwargs)
-    return cls(**{k: v for k, v in kwargs.items() if k != "info"})
+    return cls(**kwargs)
 
 
 def flatten(record: Any) -> dict[str, np.ndarray]:

@@ -16,11 +16,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from trackchain.fe_link.link import MassProperties, build_link, mass_properties
+from trackchain.kinematics import GRAVITY
 from trackchain.model.layout import Layout, build_layout
 from trackchain.params import Params
 from trackchain.topology import CHASSIS, GROUND, SIDES, Topology
-
-GRAVITY = (0.0, -9.81, 0.0)  # m/s^2, global
 
 
 def exudyn_version() -> str:
@@ -122,7 +121,7 @@ def _add_body(veh: Vehicle, number: int, mass: float, inertia: np.ndarray, pos, 
     rot = np.eye(3) if rot is None else rot
     d = veh.mbs.CreateRigidBody(inertia=RigidBodyInertia(mass, inertia),
                                 referencePosition=list(map(float, pos)),
-                                referenceRotationMatrix=rot, gravity=list(GRAVITY),
+                                referenceRotationMatrix=rot, gravity=GRAVITY.tolist(),
                                 nodeType=exu.NodeType.RotationEulerParameters, returnDict=True)
     veh.nodes[number], veh.bodies[number] = d["nodeNumber"], d["bodyNumber"]
 

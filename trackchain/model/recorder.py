@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from trackchain.io.schema import Bodies, Contact, Cut, Joints, RunInfo, RunRecord, Sprocket
+from trackchain.io.schema import RunInfo, RunRecord, build, datasets
 from trackchain.kinematics import G_bar, rotation_from_ep
 from trackchain.model.contact import ContactForces
 from trackchain.model.coupling import Runner
@@ -84,32 +84,20 @@ class Recorder:
         })
 
     def to_record(self, info: RunInfo) -> RunRecord:
-        """The records so far as a :class:`RunRecord` (no record: empty arrays)."""
+        """The records so far as a :class:`RunRecord` (without records: arrays of length 0)."""
         top = self.r.topology
-        nb, nj, nl = len(top.moving_bodies), len(self.joint_ids), len(top.link_bodies)
-        nk = len(CONTACT_KINDS)
-        empty = {"bodies/": (nb,), "joints/multipliers": (nj, 5), "joints/": (nj, 3),
-                 "cut/": (2, 2, 3), "contact/force_peak": (nk, nl), "contact/": (nk, nl, 3),
-                 "sprocket/": (2,)}
-
-        def stacked(name: str) -> np.ndarray:
-            if self.rows:
-                return np.stack([row[name] for row in self.rows])
-            shape = next(v for k, v in empty.items() if name.startswith(k))
-            if name.startswith("bodies/"):
-                shape = shape + (4 if name.endswith("euler_parameters") else 3,)
-            return np.zeros((0,) + shape)
-
-        def group(cls, prefix, **static):
-            names = [f for f in cls.__dataclass_fields__ if f not in static]
-            return cls(**static, **{f: stacked(f"{prefix}/{f}") for f in names})
-
-        jd = self.joint_data
-        return RunRecord(
-            info=info, time=np.array(self.t, float),
-            bodies=group(Bodies, "bodies", number=np.array(top.moving_bodies)),
-            joints=group(Joints, "joints", number=np.array(self.joint_ids), **jd),
-            cut=group(Cut, "cut"),
-            contact=group(Contact, "contact", kinds=np.array(CONTACT_KINDS),
-                          link_number=np.array(top.link_bodies)),
-            sprocket=group(Sprocket, "sprocket"))
+        sizes = {"B": len(top.moving_bodies), "J": len(self.joint_ids),
+                 "K": len(CONTACT_KINDS), "L": len(top.link_bodies)}
+        static = {"bodies/number": np.array(top.moving_bodies),
+                  "joints/number": np.array(self.joint_ids),
+                  **{f"joints/{k}": v for k, v in self.joint_data.items()},
+                  "contact/kinds": np.array(CONTACT_KINDS),
+                  "contact/link_number": np.array(top.link_bodies)}
+        arrays = {"time": np.array(self.t, float)}
+        for name, spec in datasets(RunRecord):
+            if name in static:
+                arrays[name] = static[name]
+            elif name != "time":
+                arrays[name] = np.stack([row[name] for row in self.rows]) if self.rows else (
+                    np.zeros([0] + [sizes.get(d, d) for d in spec.shape[1:]]))
+        return build(RunRecord, arrays, info)

@@ -12,9 +12,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from trackchain.io.schema import RunRecord
-from trackchain.kinematics import rotation_from_ep
+from trackchain.kinematics import G, rotation_from_ep
 from trackchain.postproc.reactions import joint_loads
-from trackchain.postproc.run_summary import GRAVITY
 from trackchain.topology import SIDES
 
 
@@ -77,7 +76,7 @@ def newton_euler_residual(rec: RunRecord, rx: LinkReactions | None = None
     rows = [rec.body_row(k) for k in rx.links]
     A = rotation_from_ep(rec.bodies.euler_parameters[:, rows])
     F = rec.contact.force_global.sum(1) + rx.rear_force + rx.front_force
-    F[..., 1] -= m * GRAVITY
+    F[..., 1] -= m * G
     arm_rear = np.einsum("tlij,j->tli", A, np.array([-pitch / 2, 0, 0]) - com)
     arm_front = np.einsum("tlij,j->tli", A, np.array([pitch / 2, 0, 0]) - com)
     M = (rec.contact.moment_global.sum(1) + rx.rear_moment + rx.front_moment

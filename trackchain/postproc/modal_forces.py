@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from trackchain.fe_link.link import LinkFE
+from trackchain.kinematics import GRAVITY
 
 KIND_SETS = {"sprocket": "bushing_surface", "rollers": "rail_tops", "carrier": "rail_tops",
              "idler": "rail_tops", "ground": "ground_points", "side_stop": "rail_tops"}
@@ -100,9 +101,6 @@ class ModalLink:
         return cache["_rigid"]
 
 
-GRAVITY = np.array([0.0, -9.81, 0.0])
-
-
 def modal_forces(link: ModalLink, A: np.ndarray, acc: np.ndarray, w_body: np.ndarray,
                  alpha_body: np.ndarray, wrenches: dict[str, tuple[str, np.ndarray, np.ndarray]]
                  ) -> dict[str, np.ndarray]:
@@ -110,7 +108,7 @@ def modal_forces(link: ModalLink, A: np.ndarray, acc: np.ndarray, w_body: np.nda
 
     A (n_t, 3, 3) rotation; acc (n_t, 3) CoM acceleration (global); w_body, alpha_body
     (n_t, 3); wrenches: origin -> (set name, F (n_t, 3), M (n_t, 3) about the CoM, global),
-    given as {origin: (set, F, M)}. Gravity is ``GRAVITY``.
+    given as {origin: (set, F, M)}. Gravity is ``trackchain.kinematics.GRAVITY``.
     """
     At = np.swapaxes(A, -1, -2)
     # centrifugal: -w x (w x u) = -(w.u) w + |w|^2 u, from the bilinear pieces Pab and Pu

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import trackchain
 from trackchain.fe_link.link import (
     LinkFE,
     build_link,
@@ -20,6 +21,7 @@ from trackchain.fe_link.link import (
     modal_damping_ratios,
 )
 from trackchain.fe_link.stress import max_shear, von_mises
+from trackchain.io import schema as s
 from trackchain.io.schema import RunRecord
 from trackchain.kinematics import rotation_from_ep
 from trackchain.params import ParameterError
@@ -29,6 +31,8 @@ from trackchain.postproc.modal_response import duhamel_recursive
 from trackchain.postproc.static_fe import clamped_static_von_mises
 
 SNAPSHOT_KINDS = ("sprocket", "idler")  # the paper's Fig. 21 and 22
+STAGES = ("FE link and modes", "joint reactions", "stresses", "every link",
+          "static snapshots")  # of postprocess_link with all_links
 
 STATIC_ORIGINS = ("contact", "joints", "gravity")
 
@@ -88,20 +92,14 @@ def link_modal_forces(rec: RunRecord, ml: ModalLink, rx, li: int, com: np.ndarra
     return groups, {k: v for k, v in Q.items() if k.startswith(("contact_", "joint_"))}, A
 
 
-def all_links_modal(rec: RunRecord, ml: ModalLink, rx, com, pitch, omega, zeta,
-                    progress: bool = False
+def all_links_modal(rec: RunRecord, ml: ModalLink, rx, com, pitch, omega, zeta
                     ) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
     """Modal forces by group (n_t, n_links, K) and dynamic / static modal coordinates of
     every link."""
     n_links = len(rec.contact.link_number)
     dt = float(rec.time[1] - rec.time[0])
     groups = None
-    links = range(n_links)
-    if progress:
-        from tqdm import tqdm
-
-        links = tqdm(links, desc="postprocess links", unit="link", mininterval=1.0)
-    for li in links:
+    for li in range(n_links):
         g, _, _ = link_modal_forces(rec, ml, rx, li, com, pitch)
         if groups is None:
             groups = {k: np.zeros((len(v), n_links, v.shape[1])) for k, v in g.items()}
@@ -129,20 +127,24 @@ def static_snapshots(rec: RunRecord, fe: LinkFE, li: int, A: np.ndarray) -> dict
 
 
 def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: str = "paper",
-                     all_links: bool = False, progress: bool = False) -> LinkPost:
+                     all_links: bool = False, stage=None) -> LinkPost:
     """Post-process ``link`` of the run ``rec``; with ``all_links`` also the modal forces and
-    coordinates of every link, and the clamped static snapshots."""
+    coordinates of every link, and the clamped static snapshots. ``stage(name)``, if given,
+    is called as each of ``STAGES`` starts (progress)."""
+    stage = stage or (lambda name: None)
     rec.topology.check_link(link)
     if len(rec.time) < 2:
         raise ParameterError(f"results: {len(rec.time)} record(s); the modal response needs "
                              "at least 2 (a longer run)")
     zeta = modal_damping_ratios(n_modes)  # refuses n_modes outside Table II's [1, 10]
     params = rec.params
+    stage("FE link and modes")
     fe = build_link(params.link, mesh)
     modes = link_modes(fe, n_modes)  # consistent mass only: no lumped solve needed here
     ml = ModalLink.from_fe(fe, modes)
     li = rec.link_index(link)
     t = rec.time
+    stage("joint reactions")
     rx = link_reactions(rec)
     com = fe.props.center_of_mass
     groups, singles, A = link_modal_forces(rec, ml, rx, li, com, params.link.geometry.pitch)
@@ -151,6 +153,7 @@ def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: st
     dt = float(t[1] - t[0])
     P_dyn, _ = duhamel_recursive(dt, total, w, zeta)
     P_sta = sum(groups[g] for g in STATIC_ORIGINS) / w**2
+    stage("stresses")
     sm = link_stress_modes(fe, modes)  # (K, ne, 6)
     picks = {k: v for k, v in fe.mesh.picks.items() if k.startswith("element_")}
     pick_idx = list(picks.values())
@@ -162,10 +165,12 @@ def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: st
     peak_f = float(max(np.abs(rx.rear_force).max(), np.abs(rx.front_force).max()))
     every, snaps = None, None
     if all_links:
+        stage("every link")
         g_all, Pd_all, Ps_all = all_links_modal(rec, ml, rx, com, params.link.geometry.pitch,
-                                                w, zeta, progress)
+                                                w, zeta)
         every = {"groups": g_all, "P_dynamic": Pd_all, "P_static": Ps_all,
                  "links": np.asarray(rec.contact.link_number)}
+        stage("static snapshots")
         snaps = static_snapshots(rec, fe, li, A)
     node = fe.mesh.picks["node_696_pin_longitudinal"]
     phi_node = modes.shapes.reshape(-1, 3, n_modes)[node]  # (3, K)
@@ -229,12 +234,9 @@ def snapshot_summary(post: LinkPost) -> dict:
             for kind, (i, F, _, vm) in (post.snapshots or {}).items()}
 
 
-def to_record(post: LinkPost, run_id: str, summary: dict):
+def to_record(post: LinkPost, run_id: str, summary: dict) -> s.PostprocRecord:
     """The :class:`trackchain.io.schema.PostprocRecord` of a post-processing with
     ``all_links`` (the content of ``postproc.h5``)."""
-    import trackchain
-    from trackchain.io import schema as s
-
     if post.all_links is None or post.snapshots is None:
         raise ValueError("to_record: needs a post-processing with all_links=True")
     mf = post.modal_forces

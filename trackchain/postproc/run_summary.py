@@ -5,10 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from trackchain.io.schema import RunRecord
-from trackchain.kinematics import rotation_from_ep
+from trackchain.kinematics import G, rotation_from_ep
 from trackchain.topology import CHASSIS, SIDES
-
-GRAVITY = 9.81  # m/s^2
 
 
 def joint_residual(rec: RunRecord) -> np.ndarray:
@@ -74,7 +72,7 @@ def run_summary(rec: RunRecord, steps: int, wall_s: float, timing: dict[str, flo
         "final_chassis_velocity_mps": float(vx[-1]) if len(vx) else None,
         "time_to_95pct_s": float(t[reach[0]]) if len(reach) else None,
         "acceleration_phase_mps2": accel,
-        "slip_limit_mu_g_mps2": p.contact.ground.friction_longitudinal * GRAVITY,
+        "slip_limit_mu_g_mps2": p.contact.ground.friction_longitudinal * G,
         "max_constraint_residual": float(joint_residual(rec).max()) if len(t) else None,
         "reference_link": p.track.reference_link,
         "reference_link_peak_contact_force": reference_link_peaks(rec),
