@@ -167,3 +167,31 @@ def test_params_command_prints_the_resolved_file(tmp_path, capsys):
     out.write_text(capsys.readouterr().out)
     assert load_params(out) == load_params(f)
     assert "mass = 12000.0" in out.read_text()
+
+
+def test_to_toml_round_trips_any_valid_value():
+    """Property: for any valid float and integer values, to_toml writes text that reads back
+    to the same parameters, to the bit (shortest repr of each float)."""
+    from hypothesis import given, settings
+    from hypothesis import strategies as st
+
+    from trackchain.params import to_toml
+
+    ref = load_params()
+
+    @settings(max_examples=60, deadline=None)
+    @given(mass=st.floats(1.0, 1e6, allow_subnormal=False),
+           tol=st.floats(1e-12, 1e-4), teeth=st.integers(3, 99),
+           name=st.text(st.characters(codec="utf-8", exclude_categories=["Cs"]),
+                        max_size=20))
+    def check(mass, tol, teeth, name):
+        p = with_changes(ref, name=name, chassis__mass=mass, simulation__newton_tolerance=tol,
+                         sprocket__teeth=teeth)
+        import tomllib
+
+        from trackchain.params import params_from_dict
+
+        data = tomllib.loads(to_toml(p))
+        assert params_from_dict(data) == p
+
+    check()

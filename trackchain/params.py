@@ -14,7 +14,6 @@ Units are SI throughout (m, kg, s, N, Pa).
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import tomllib
 import typing
@@ -488,11 +487,6 @@ def params_from_dict(data: dict[str, Any]) -> Params:
     return _build(Params, data, "")
 
 
-def params_from_json(text: str) -> Params:
-    """The parameter set stored as JSON in a results file (validated again)."""
-    return params_from_dict(json.loads(text))
-
-
 def default_config_path() -> Path:
     """The packaged parameter file of the paper's vehicle."""
     return Path(str(resources.files("trackchain") / "data" / "paper_vehicle.toml"))
@@ -523,8 +517,16 @@ def _toml_value(value: Any) -> str:
         return text if any(c in text for c in ".en") else text + ".0"
     if isinstance(value, int):
         return str(value)
-    if isinstance(value, str):
-        return json.dumps(value)  # a TOML basic string
+    if isinstance(value, str):  # a TOML basic string: escape quotes, backslash, controls
+        out = []
+        for ch in value:
+            if ch in '"\\':
+                out.append("\\" + ch)
+            elif (ord(ch) < 0x20 and ch != "\t") or ord(ch) == 0x7F:
+                out.append(f"\\u{ord(ch):04X}")
+            else:
+                out.append(ch)
+        return '"' + "".join(out) + '"'
     raise TypeError(f"no TOML form for {type(value).__name__}")
 
 
