@@ -63,7 +63,7 @@ def bench_vehicle(t_end: float, halving_t_end: float) -> dict:
 
     params = load_params()
     res = run(params, t_end=t_end, progress=False)
-    s = run_summary(res.record, res.steps, res.wall_s, res.timing)
+    s = run_summary(res.record, res.steps, res.wall_split())
     sim_t = max(s["t_end"], 1e-9)
     out = {"t_end_s": s["t_end"], "dt_s": params.simulation.dt, "steps": res.steps,
            "completed": res.completed, "wall_s": round(res.wall_s, 2),

@@ -112,6 +112,11 @@ def test_an_existing_run_folder_is_refused_unless_forced(tmp_path, capsys):
     first = read_results(out / "results.h5").info.run_id
     assert main(["postprocess", str(out), "--modes", "2", "--no-progress"]) == 0
     assert main(["figures", str(out), "--no-progress"]) == 0
+    # postprocess --force removes the figures drawn from the post-processing it replaces
+    assert main(["postprocess", str(out), "--modes", "2", "--force", "--no-progress"]) == 0
+    assert not list((out / "figures").glob("*.png"))
+    assert (out / "static_sprocket.vtu").is_file()
+    assert main(["figures", str(out), "--no-progress"]) == 0
     (out / "notes.txt").write_text("the user's own file")
     assert main(args) == 2
     assert "--force" in capsys.readouterr().err

@@ -28,6 +28,9 @@ def test_the_papers_numbering():
     assert PAPER.joint_bodies(12) == (CHASSIS, 12)
     assert PAPER.wheel_kind(12) == "carrier" and PAPER.wheel_kind(13) == "sprocket"
     assert Topology.of(load_params()) == PAPER
+    assert PAPER.pin_joints(50) == ("joint 49", "joint 50")
+    assert PAPER.pin_joints(23) == ("the right cut joint", "joint 23")
+    assert PAPER.pin_joints(106) == ("joint 105", "the left cut joint")
 
 
 @pytest.mark.parametrize("rollers, links", [(1, 6), (5, 42), (7, 42), (9, 40), (12, 61)])

@@ -22,7 +22,9 @@ def default_out(command: str) -> Path:
 
 def checked_params(params: Params, t_end: float | None, dt: float | None,
                    links: str = "rigid") -> Params:
-    """Apply command-line overrides, validated before anything is built."""
+    """Apply command-line overrides, validated before anything is built. With ``dt`` the
+    record interval becomes the whole multiple of it nearest to ``simulation.output_dt``; with
+    a ``t_end`` shorter than that interval, the interval becomes ``t_end``."""
     if links != "rigid":
         raise ParameterError(f"links = {links!r}: must be 'rigid' (the FFRF link model is "
                              "not implemented yet)")
@@ -33,7 +35,8 @@ def checked_params(params: Params, t_end: float | None, dt: float | None,
         changes["simulation__dt"] = dt
     if changes:
         sim = params.simulation
-        out_dt = max(sim.output_dt, dt or sim.dt)
+        h = dt or sim.dt
+        out_dt = h * max(1, round(sim.output_dt / h)) if dt else sim.output_dt
         changes["simulation__output_dt"] = min(out_dt, t_end or sim.t_end)
         params = with_changes(params, **changes)
     return params
@@ -72,7 +75,7 @@ def simulate_job(params: Params, out_dir: str | Path, progress: bool = True,
     build_layout(params)  # refuse a chain that cannot wrap before building anything
     out = prepare_run_dir(out_dir, force)
     res = run(params, progress=progress)
-    summary = run_summary(res.record, res.steps, res.wall_s, res.timing)
+    summary = run_summary(res.record, res.steps, res.wall_split())
     write_results(out / RESULTS, res.record)
     write_json(out / SUMMARY, summary)
     return summary
@@ -101,8 +104,12 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
 
     run_dir = Path(run_dir)
     targets = [run_dir / POSTPROC, run_dir / POSTPROC_SUMMARY]
-    if not force and any(p.exists() for p in targets):
-        raise InputError(f"{run_dir}: postproc files exist; pass --force to overwrite them")
+    if any(p.exists() for p in targets):
+        if not force:
+            raise InputError(f"{run_dir}: postproc files exist; pass --force to overwrite "
+                             "them")
+        for p in derived_files(run_dir):  # the old post-processing and figures drawn from it
+            p.unlink()
     bar = _bar(progress, "postprocess", 2 + len(STAGES))
     bar.set_postfix_str("reading results")
     rec = _read_run(run_dir, link)
@@ -164,6 +171,7 @@ def figures_job(run_dir: str | Path, link: int = 50, progress: bool = False) -> 
         from trackchain.visuals.postproc import postproc_figures
 
         mesh = build_link(rec.params.link, "paper").mesh
-        paths += postproc_figures(pp, run_dir / FIGURES, mesh, bar)
+        paths += postproc_figures(pp, run_dir / FIGURES, mesh, bar,
+                                  rec.topology.pin_joints(pp.info.link))
     bar.close()
     return paths

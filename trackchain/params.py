@@ -46,6 +46,16 @@ def _in_range(name: str, value: float, lo: float, hi: float, *, open_lo: bool = 
         raise ParameterError(f"{name} = {value!r}: must lie in {lo_s}, {hi_s}")
 
 
+def _whole_multiple(name: str, value: float, of_name: str, of: float) -> None:
+    """Records are taken every whole number of steps, from t = 0 to t_end."""
+    n = round(value / of)
+    if n < 1 or abs(value - n * of) > 1e-9 * value:
+        near = ", ".join(f"{k * of:g}" for k in sorted({max(1, math.floor(value / of)),
+                                                         max(1, math.ceil(value / of))}))
+        raise ParameterError(f"{name} = {value!r}: must be a whole multiple of {of_name} = "
+                             f"{of:g} (nearest: {near})")
+
+
 def _require(cond: bool, message: str) -> None:
     if not cond:
         raise ParameterError(message)
@@ -279,9 +289,6 @@ class _Wheel:
 @dataclass(frozen=True)
 class Rollers(_Wheel):
     section: ClassVar[str] = "rollers"
-    radius: float
-    mass: float
-    width: float
     count: int
 
     def __post_init__(self) -> None:
@@ -293,17 +300,11 @@ class Rollers(_Wheel):
 @dataclass(frozen=True)
 class Idler(_Wheel):
     section: ClassVar[str] = "idler"
-    radius: float
-    mass: float
-    width: float
 
 
 @dataclass(frozen=True)
 class Carrier(_Wheel):
     section: ClassVar[str] = "carrier"
-    radius: float
-    mass: float
-    width: float
 
 
 @dataclass(frozen=True)
@@ -400,6 +401,8 @@ class Simulation:
         _in_range("simulation.t_end", self.t_end, 0.0, 1e4, open_lo=True)
         _in_range("simulation.dt", self.dt, 1e-6, 1e-2)
         _in_range("simulation.output_dt", self.output_dt, self.dt, max(self.t_end, self.dt))
+        _whole_multiple("simulation.output_dt", self.output_dt, "simulation.dt", self.dt)
+        _whole_multiple("simulation.t_end", self.t_end, "simulation.output_dt", self.output_dt)
         _in_range("simulation.spectral_radius", self.spectral_radius, 0.0, 1.0)
         _in_range("simulation.settle_time", self.settle_time, 0.0, 1e3)
         _in_range("simulation.newton_tolerance", self.newton_tolerance, 1e-12, 1e-4)

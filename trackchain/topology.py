@@ -118,6 +118,15 @@ class Topology:
                 return side
         raise KeyError(f"body {link} is not a link")
 
+    def pin_joints(self, link: int) -> tuple[str, str]:
+        """Names of what holds a link's rear and front pins: ``joint k-1`` and ``joint k``,
+        or the side's cut joint at the chain's first and last link."""
+        side = self.side_of_link(link)
+        last, first = self.cut_joint(side)
+        cut = f"the {side} cut joint"
+        return (cut if link == first else f"joint {link - 1}",
+                cut if link == last else f"joint {link}")
+
     def link_range(self) -> str:
         """The allowed link numbers as text, e.g. ``[23, 106]``."""
         return f"[{self.link_bodies[0]}, {self.link_bodies[-1]}]"

@@ -34,19 +34,30 @@ def _copy(run_dir, tmp_path, name):
     return d, d / name
 
 
-def test_round_trip_holds_every_dataset(run_dir):
-    rec = read_results(run_dir / "results.h5")
-    with h5py.File(run_dir / "results.h5") as f:
+def test_round_trip_holds_every_dataset_and_attribute(tmp_path):
+    """Reference: the run's record in memory, as the simulation made it: written and read
+    back, every dataset and attribute is the same to the bit (no renormalising, no cast)."""
+    import dataclasses
+
+    from trackchain.io.results import write_results
+    from trackchain.model.simulate import run
+
+    made = run(load_params(), t_end=0.003, progress=False).record
+    rec = read_results(write_results(tmp_path / "results.h5", made))
+    for path, x in flatten(made).items():
+        np.testing.assert_array_equal(flatten(rec)[path], x, err_msg=path)
+        assert flatten(rec)[path].dtype.kind == np.asarray(x).dtype.kind, path
+    for f in dataclasses.fields(made.info):
+        np.testing.assert_array_equal(getattr(rec.info, f.name), getattr(made.info, f.name))
+    with h5py.File(tmp_path / "results.h5") as f:
         for path, spec in datasets(RunRecord):
-            stored = f[path][()]
-            got = flatten(rec)[path]
-            if spec.dtype == "str":
-                assert [s.decode() for s in stored] == list(got)
-            else:
-                np.testing.assert_array_equal(stored, got)
             assert f[path].attrs["unit"] == spec.unit
     assert len(rec.info.run_id) == 32
-    assert read_postproc(run_dir / "postproc.h5").info.run_id == rec.info.run_id
+
+
+def test_postproc_file_names_its_run(run_dir):
+    assert (read_postproc(run_dir / "postproc.h5").info.run_id
+            == read_results(run_dir / "results.h5").info.run_id)
 
 
 def test_bulk_datasets_are_chunked_and_compressed(run_dir):
@@ -114,6 +125,30 @@ def test_a_misshapen_dataset_is_refused(run_dir, tmp_path, capsys):
         f["contact/force_global"] = a[:, :, :10]
     _refused(path, r"dataset contact/force_global has shape \(\d+, 6, 10, 3\), expected "
              r"\(\d+, 6, 84, 3\)", capsys, ["figures", str(d), "--no-progress"])
+
+
+@pytest.mark.parametrize("attribute, value, match", [
+    ("version", "two", "incompatible format version"),
+    ("params_json", "{not json", "attribute params_json is not json"),
+    ("link_center_of_mass_m", np.zeros(2), r"attribute link_center_of_mass_m is not float "
+                                           r"of shape \(3,\)"),
+    ("completed", "yes", "attribute completed is not bool"),
+])
+def test_a_bad_attribute_is_refused(run_dir, tmp_path, capsys, attribute, value, match):
+    d, path = _copy(run_dir, tmp_path, "results.h5")
+    with h5py.File(path, "a") as f:
+        f.attrs[attribute] = value
+    _refused(path, match, capsys, ["figures", str(d), "--no-progress"])
+
+
+def test_a_dataset_of_the_wrong_type_is_refused(run_dir, tmp_path, capsys):
+    d, path = _copy(run_dir, tmp_path, "results.h5")
+    with h5py.File(path, "a") as f:
+        n = len(f["time"])
+        del f["time"]
+        f["time"] = np.array([b"t"] * n)
+    _refused(path, "dataset time holds .* values, expected float", capsys,
+             ["figures", str(d), "--no-progress"])
 
 
 def test_a_missing_file_is_bad_input(tmp_path, capsys):

@@ -20,7 +20,7 @@ P = load_params()
 @pytest.fixture(scope="module")
 def full():
     res = run(P, progress=False)
-    return res.record, res, run_summary(res.record, res.steps, res.wall_s, res.timing)
+    return res.record, res, run_summary(res.record, res.steps, res.wall_split())
 
 
 def test_completes_and_approaches_the_steady_speed(full):

@@ -100,6 +100,9 @@ def test_divergence_stops_with_a_message_and_keeps_the_data():
     assert not res.completed
     assert "t = " in res.message
     assert len(res.record.time) >= 1
+    # the steps completed, the summary's t_end and the message's time are the last state's
+    assert res.record.time[-1] <= res.steps * 1e-3
+    assert f"t = {res.steps * 1e-3:.5f} s" in res.message
 
 
 def test_wheels_do_not_chatter_at_rest():

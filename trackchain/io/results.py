@@ -77,8 +77,8 @@ def _read(path: str | Path, fmt: str, cls: type, what: str):
         found = f.attrs.get("format")
         if found != fmt:
             raise FileFormatError(f"{path}: not a {fmt} file (format: {found!r})")
-        version = int(f.attrs.get("version", -1))
-        if version != FORMAT_VERSION:
+        version = f.attrs.get("version", -1)
+        if not isinstance(version, (int, np.integer)) or version != FORMAT_VERSION:
             raise FileFormatError(f"{path}: written by an incompatible format version {version} "
                                   f"(this trackchain reads version {FORMAT_VERSION}); compute "
                                   "it again")
@@ -86,7 +86,11 @@ def _read(path: str | Path, fmt: str, cls: type, what: str):
         for name, stored, spec in attribute_names(cls):
             if stored not in f.attrs:
                 raise FileFormatError(f"{path}: missing attribute {stored}")
-            values[name] = _attribute(f.attrs[stored], spec.dtype)
+            try:
+                values[name] = _attribute(f.attrs[stored], spec)
+            except (TypeError, ValueError) as exc:  # JSONDecodeError is a ValueError
+                raise FileFormatError(f"{path}: attribute {stored} is not {spec.dtype} of "
+                                      f"shape {spec.shape} ({exc})") from exc
         arrays = {}
         for name, spec in datasets(cls):
             if name not in f or not isinstance(f[name], h5py.Dataset):
@@ -97,21 +101,33 @@ def _read(path: str | Path, fmt: str, cls: type, what: str):
                 raise FileFormatError(f"{path}: dataset {name} cannot be read, the file is "
                                       f"truncated or damaged ({exc})") from exc
             arrays[name] = _decoded(a, spec.dtype)
+            if arrays[name].dtype.kind not in KINDS[spec.dtype]:
+                raise FileFormatError(f"{path}: dataset {name} holds {a.dtype} values, "
+                                      f"expected {spec.dtype}")
     check_shapes(cls, arrays, str(path))
     info_cls = typing.get_type_hints(cls)["info"]
     return arrays, values, info_cls
 
 
-def _attribute(value, dtype: str):
-    if dtype == "str":
-        return value.decode() if isinstance(value, bytes) else str(value)
-    if dtype == "bool":
-        return bool(value)
-    if dtype == "int":
-        return int(value)
-    if dtype == "json":
-        return json.loads(value)
-    return np.asarray(value, float) if np.ndim(value) else float(value)
+KINDS = {"float": "f", "int": "iu", "str": "U", "bool": "b"}  # numpy dtype kinds allowed
+
+
+def _attribute(value, spec):
+    """An attribute's value checked against its spec (TypeError, ValueError otherwise)."""
+    if spec.dtype in ("str", "json"):
+        if isinstance(value, bytes):
+            value = value.decode()
+        if not isinstance(value, str):
+            raise TypeError(f"a {type(value).__name__}")
+        return json.loads(value) if spec.dtype == "json" else value
+    a = np.asarray(value)
+    if a.shape != spec.shape or a.dtype.kind not in KINDS[spec.dtype]:
+        raise ValueError(f"found {a.dtype} of shape {a.shape}")
+    if spec.dtype == "bool":
+        return bool(a)
+    if spec.dtype == "int":
+        return int(a)
+    return a.astype(float) if a.ndim else float(a)
 
 
 def _decoded(a: np.ndarray, dtype: str) -> np.ndarray:

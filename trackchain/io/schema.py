@@ -267,7 +267,8 @@ class AllLinks:
 class Snapshots:
     kinds: np.ndarray = ds(("S",), "", "", "contact kind of each clamped static snapshot "
                            "(sprocket, idler: the paper's Fig. 21, 22)", "str")
-    time: np.ndarray = ds(("S",), "s", "", "record of the kind's largest force on the link")
+    time: np.ndarray = ds(("S",), "s", "", "time of the record of the kind's largest force "
+                          "on the link")
     force_body: np.ndarray = ds(("S", 3), "N", "link", "that force")
     moment_body: np.ndarray = ds(("S", 3), "N m", "link", "its moment about the centre of mass")
     von_mises: np.ndarray = ds(("S", "E"), "Pa", "", "von Mises stress of every element, both "
@@ -388,9 +389,6 @@ def check_shapes(cls: type, arrays: dict[str, np.ndarray], where: str) -> dict[s
                 raise FileFormatError(
                     f"{where}: dataset {path} has shape {shape}, expected "
                     f"({', '.join(str(sizes.get(d, d)) for d in spec.shape)})")
-    extra = sorted(set(arrays) - {p for p, _ in datasets(cls)})
-    if extra:
-        raise FileFormatError(f"{where}: unexpected dataset {extra[0]}")
     return sizes
 
 

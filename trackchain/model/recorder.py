@@ -55,7 +55,7 @@ class Recorder:
         qtt = sd.GetODE2Coordinates_tt(exu.ConfigurationType.Current)[r.coord]
         epn = ep / np.linalg.norm(ep, axis=1)[:, None]
         Gb = G_bar(epn)
-        A = rotation_from_ep(epn)
+        A = rotation_from_ep(ep)  # normalises
         lam = sd.GetAECoordinates(exu.ConfigurationType.Current)
         out = exu.OutputVariableType
         angle = []

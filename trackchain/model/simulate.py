@@ -20,7 +20,7 @@ from trackchain.model.assembly import exudyn_version, set_drive
 from trackchain.model.coupling import Runner
 from trackchain.model.recorder import Recorder
 from trackchain.model.solver import simulation_settings, solve
-from trackchain.params import Params
+from trackchain.params import Params, with_changes
 
 
 @dataclass
@@ -56,22 +56,30 @@ class RunResult:
         the small untimed rest: setting the drive, the finiteness check, the progress bar)."""
         return self.wall_s - sum(self.timing.values())
 
+    def wall_split(self) -> dict[str, float]:
+        """The wall seconds and their parts, as summary.json reports them."""
+        return {"wall_s": self.wall_s, "solver_s": self.solver_s, "contact_s": self.contact_s,
+                "coupling_s": self.coupling_s, "record_s": self.timing["record"]}
+
 
 def run(params: Params, t_end: float | None = None, dt: float | None = None,
         progress: bool = True, runner: Runner | None = None,
         newton: dict | None = None) -> RunResult:
-    """Simulate ``params`` (default: its [simulation] t_end and dt) and record every output
-    step, from t = 0 to t_end. Never raises for a failed or interrupted integration: the
-    record's ``completed`` is False, its ``message`` says when and why, and it holds the
-    records up to then. ``newton`` overrides Exudyn's Newton settings (benchmarks)."""
+    """Simulate ``params`` (``t_end``, ``dt`` override its [simulation] values, validated the
+    same way) and record every ``simulation.output_dt``, from t = 0 to t_end. Never raises for
+    a failed or interrupted integration: the record's ``completed`` is False, its ``message``
+    says when and why, and it holds the records up to then. ``newton`` overrides Exudyn's
+    Newton settings (benchmarks)."""
+    changes = {k: v for k, v in (("simulation__t_end", t_end), ("simulation__dt", dt))
+               if v is not None}
+    params = with_changes(params, **changes) if changes else params
     sim = params.simulation
-    t_end = sim.t_end if t_end is None else t_end
-    h = sim.dt if dt is None else dt
+    h = sim.dt
+    steps = round(sim.t_end / h)
+    out_every = round(sim.output_dt / h)  # whole multiples (Simulation validates them)
     r = runner or Runner(params)
     rec = Recorder(r)
-    steps = int(round(t_end / h))
-    out_every = max(1, int(round(sim.output_dt / h)))
-    state = {"step": 0, "fail": ""}
+    state = {"done": 0, "fail": ""}  # steps completed; the state is at done * h
     bar = None
     if progress:
         from tqdm import tqdm
@@ -85,7 +93,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
         r.timing["record"] += time.perf_counter() - t0
 
     def pre_step(mbs_, t_next: float) -> bool:
-        k = state["step"]  # the state is at k h; the step ends at t_next = (k + 1) h
+        k = state["done"]  # the state is at k h; the step ends at t_next = (k + 1) h
         try:
             t0 = time.perf_counter()
             s = r.body_states(h)  # predicted to the step's end; finite iff the state is
@@ -102,26 +110,32 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
         except KeyboardInterrupt:
             state["fail"] = f"interrupted by the user (Ctrl-C) at t = {k * h:.5f} s"
             return False
-        state["step"] = k + 1
-        if bar is not None and k % 200 == 0:
-            bar.update(min(200, steps - bar.n))
+        return True
+
+    def post_step(mbs_, t: float) -> bool:
+        state["done"] = round(t / h)  # Exudyn also calls it once before the first step
+        if bar is not None and state["done"] % 200 == 0:
+            bar.update(state["done"] - bar.n)
         return True
 
     r.mbs.SetPreStepUserFunction(pre_step)
+    r.mbs.SetPostStepUserFunction(post_step)
     ss = simulation_settings(sim, h, steps, newton)
     t0 = time.perf_counter()
-    ok, message = solve(r.mbs, ss, lambda: state["step"] * h)
+    ok, message = solve(r.mbs, ss, lambda: state["done"] * h)
     if state["fail"]:
         ok, message = False, state["fail"]
-    if ok and state["step"] == steps and steps % out_every == 0:
-        take_record(steps)  # the final state, t_end
+    ok = ok and state["done"] == steps
+    if ok:
+        take_record(steps)  # the final state, t_end (a whole number of output intervals)
     wall = time.perf_counter() - t0
     if bar is not None:
+        bar.update(state["done"] - bar.n)
         bar.close()
     props = r.veh.link_props
     info = RunInfo(run_id=uuid.uuid4().hex, completed=ok, message=message,
                    trackchain_version=trackchain.__version__, exudyn_version=exudyn_version(),
-                   links="rigid", dt=h, output_dt=out_every * h, link_mass_kg=props.mass,
+                   links="rigid", dt=h, output_dt=sim.output_dt, link_mass_kg=props.mass,
                    link_center_of_mass_m=props.center_of_mass, link_inertia_kgm2=props.inertia,
                    params=params)
-    return RunResult(rec.to_record(info), state["step"], wall, dict(r.timing))
+    return RunResult(rec.to_record(info), state["done"], wall, dict(r.timing))

@@ -37,7 +37,7 @@ def simulation_settings(sim: Simulation, h: float, steps: int, newton: dict | No
 
 def solve(mbs, ss, t_reached) -> tuple[bool, str]:
     """Run Exudyn's generalized-alpha solver; (completed, message). ``t_reached()`` gives the
-    time reached (s), for the message of a failure or an interruption."""
+    time of the last state reached (s), for the message of a failure or an interruption."""
     import exudyn as exu
 
     try:
@@ -45,9 +45,10 @@ def solve(mbs, ss, t_reached) -> tuple[bool, str]:
     except KeyboardInterrupt:
         return False, f"interrupted by the user (Ctrl-C) at t = {t_reached():.5f} s"
     except Exception as exc:  # Exudyn raises on solver failure
-        return False, (f"solver stopped near t = {t_reached():.5f} s ({exc}); likely cause: "
-                       "the step is too large for the contact stiffness (reduce dt)")
+        return False, (f"solver stopped in the step from t = {t_reached():.5f} s ({exc}); "
+                       "likely cause: the step is too large for the contact stiffness "
+                       "(reduce dt)")
     if success is False:
-        return False, (f"Newton iteration failed near t = {t_reached():.5f} s; likely cause: "
-                       "a contact impact too stiff for the step (reduce dt)")
+        return False, (f"Newton iteration failed in the step from t = {t_reached():.5f} s; "
+                       "likely cause: a contact impact too stiff for the step (reduce dt)")
     return True, "completed"

@@ -39,11 +39,11 @@ def reference_link_peaks(rec: RunRecord) -> dict:
             for j, k in enumerate(rec.kinds)}
 
 
-def run_summary(rec: RunRecord, steps: int, wall_s: float, timing: dict[str, float]) -> dict:
+def run_summary(rec: RunRecord, steps: int, wall: dict[str, float]) -> dict:
     """summary.json: the run's numbers (docs/cli.md: t_end, steps, wall_s, links,
     final_chassis_velocity_mps, max_constraint_residual) and the acceleration phase against
-    the slip limit mu g. ``timing``: wall s of the pre-step parts (state, contact, loads,
-    record)."""
+    the slip limit mu g. ``steps`` completed; ``wall``: wall seconds, ``wall_s`` and its
+    parts (``RunResult.wall_split``)."""
     p, info = rec.params, rec.info
     t = rec.time
     vx = rec.bodies.velocity[:, rec.body_row(CHASSIS), 0]
@@ -59,12 +59,8 @@ def run_summary(rec: RunRecord, steps: int, wall_s: float, timing: dict[str, flo
         "dt": info.dt,
         "output_dt": info.output_dt,
         "records": len(t),
-        "wall_s": wall_s,
-        "contact_s": timing["contact"],
-        "coupling_s": timing["state"] + timing["loads"],
-        "record_s": timing["record"],
-        "solver_s": wall_s - sum(timing.values()),
-        "wall_s_per_simulated_s": wall_s / max(t_end, 1e-9),
+        **wall,
+        "wall_s_per_simulated_s": wall["wall_s"] / max(t_end, 1e-9),
         "links": info.links,
         "completed": info.completed,
         "message": info.message,

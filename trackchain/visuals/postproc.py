@@ -16,10 +16,12 @@ from trackchain.visuals.link import draw_element_field  # noqa: E402
 from trackchain.visuals.vehicle import _plot, _save, _tick  # noqa: E402
 
 
-def postproc_figures(pp, out_dir: str | Path, mesh=None, bar=None) -> list[Path]:
+def postproc_figures(pp, out_dir: str | Path, mesh=None, bar=None,
+                     joints: tuple[str, str] | None = None) -> list[Path]:
     """Draw the figures of a post-processing record
     (:class:`trackchain.io.schema.PostprocRecord`); with the FE ``mesh`` also the ratio map
-    and the static snapshots (Fig. 21, 22). ``bar``: a progress bar to advance."""
+    and the static snapshots (Fig. 21, 22). ``bar``: a progress bar to advance; ``joints``:
+    the names of the rear and front joints (``Topology.pin_joints``)."""
     out = Path(out_dir)
     t = pp.time
     link = pp.info.link
@@ -28,13 +30,14 @@ def postproc_figures(pp, out_dir: str | Path, mesh=None, bar=None) -> list[Path]
     mf = pp.modal_forces
     q = mf.contact + mf.joints + mf.gravity + mf.inertia + mf.centrifugal
     P = pp.modal_coordinates.dynamic
+    rear, front = joints or ("the rear joint", "the front joint")
     figures = [
         ("fig20a_rear_joint_reaction.png", list(r.rear_force_link.T),
          ["x (link)", "y (link)", "z (link)"], "reaction force [N]",
-         f"Fig. 20a: reaction of joint {link - 1} on link {link}"),
+         f"Fig. 20a: reaction of {rear} on link {link}"),
         ("fig20b_front_joint_reaction.png", list(r.front_force_link.T),
          ["x (link)", "y (link)", "z (link)"], "reaction force [N]",
-         f"Fig. 20b: reaction of joint {link} on link {link}"),
+         f"Fig. 20b: reaction of {front} on link {link}"),
         ("fig23_modal_forces.png", list(q[:, :3].T), ["mode 1", "mode 2", "mode 3"],
          "modal force", f"Fig. 23: first three modal forces, link {link}"),
         ("fig24_modal_coordinates.png", list(P[:, :3].T), ["mode 1", "mode 2", "mode 3"],

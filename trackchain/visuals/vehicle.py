@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from trackchain.io.files import atomic_path  # noqa: E402
+from trackchain.topology import CHASSIS  # noqa: E402
 
 
 def _save(fig, path: Path) -> Path:
@@ -44,7 +45,7 @@ def vehicle_figures(rec, out_dir: str | Path, link: int = 50, bar=None) -> list[
     out = Path(out_dir)
     t = rec.time
     b = rec.bodies
-    ch, li = rec.body_row(2), rec.body_row(link)
+    ch, li = rec.body_row(CHASSIS), rec.body_row(link)
     kinds = rec.kinds
     F = rec.contact.force_link[:, :, rec.link_index(link)]  # (n, 6, 3) link frame
     wheel = sum(F[:, kinds.index(k)] for k in ("sprocket", "rollers", "carrier", "idler"))
