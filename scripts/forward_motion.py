@@ -32,6 +32,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--links", default="rigid", help="link model: rigid")
     ap.add_argument("--t-end", type=float, default=None, help="simulated time, s")
     ap.add_argument("--dt", type=float, default=None, help="time step, s")
+    ap.add_argument("--record-links", default=None, help="links recorded at every step "
+                    "(default: [simulation] record_links, 49-51)")
     ap.add_argument("--out", default=None, help="run folder (default: "
                     "./results/forward_motion-<timestamp>)")
     ap.add_argument("--force", action="store_true", help="replace the run in an existing "
@@ -43,7 +45,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = args.out or default_out("forward_motion")
     progress = not args.no_progress
     try:  # every input (parameters, link, run folder) is checked before the run
-        params = checked_params(load_params(args.config), args.t_end, args.dt, args.links)
+        params = checked_params(load_params(args.config), args.t_end, args.dt, args.links,
+                                args.record_links)
         Topology.of(params).check_link(args.link)
         summary = simulate_job(params, out, progress=progress, force=args.force)
     except InputError as exc:

@@ -143,6 +143,10 @@ def _add_simulate(sub) -> None:
     p.add_argument("--dt", type=float, default=None, metavar="H",
                    help=f"time step, s (default: [simulation] dt of the parameter file, "
                    f"{sim.dt:g} s for the paper vehicle)")
+    p.add_argument("--record-links", default=None, metavar="LINKS",
+                   help=f"links recorded at every step for the post-processor: numbers and "
+                   f"ranges ('45-55,60'), 'all' or '' (default: [simulation] record_links, "
+                   f"'{sim.record_links}' for the paper vehicle)")
     p.add_argument("--out", default=None, metavar="DIR", help="run folder "
                    "(default: ./results/simulate-<timestamp>)")
     p.add_argument("--force", action="store_true", help="replace the run in an existing run "
@@ -155,7 +159,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     """``trackchain simulate``: results.h5 and summary.json; exit 1 if the run failed."""
     from trackchain.jobs import checked_params, default_out, simulate_job
 
-    params = checked_params(load_params(args.config), args.t_end, args.dt, args.links)
+    params = checked_params(load_params(args.config), args.t_end, args.dt, args.links,
+                            args.record_links)
     out = args.out or default_out("simulate")
     summary = simulate_job(params, out, progress=not args.no_progress, force=args.force)
     print(json.dumps({k: summary[k] for k in ("run_id", "completed", "message", "t_end",

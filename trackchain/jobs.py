@@ -21,7 +21,7 @@ def default_out(command: str) -> Path:
 
 
 def checked_params(params: Params, t_end: float | None, dt: float | None,
-                   links: str = "rigid") -> Params:
+                   links: str = "rigid", record_links: str | None = None) -> Params:
     """Apply command-line overrides, validated before anything is built. With ``dt`` the
     record interval becomes the whole multiple of it nearest to ``simulation.output_dt``; with
     a ``t_end`` shorter than that interval, the interval becomes ``t_end``."""
@@ -29,17 +29,18 @@ def checked_params(params: Params, t_end: float | None, dt: float | None,
         raise ParameterError(f"links = {links!r}: must be 'rigid' (the FFRF link model is "
                              "not implemented yet)")
     changes = {}
+    if record_links is not None:
+        changes["simulation__record_links"] = record_links
     if t_end is not None:
         changes["simulation__t_end"] = t_end
     if dt is not None:
         changes["simulation__dt"] = dt
-    if changes:
+    if t_end is not None or dt is not None:
         sim = params.simulation
         h = dt or sim.dt
         out_dt = h * max(1, round(sim.output_dt / h)) if dt else sim.output_dt
         changes["simulation__output_dt"] = min(out_dt, t_end or sim.t_end)
-        params = with_changes(params, **changes)
-    return params
+    return with_changes(params, **changes) if changes else params
 
 
 def derived_files(run_dir: Path) -> list[Path]:
@@ -110,7 +111,7 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
                              "them")
         for p in derived_files(run_dir):  # the old post-processing and figures drawn from it
             p.unlink()
-    bar = _bar(progress, "postprocess", 2 + len(STAGES))
+    bar = _bar(progress, "postprocess", 3 + len(STAGES))
     bar.set_postfix_str("reading results")
     rec = _read_run(run_dir, link)
 
@@ -119,9 +120,13 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
         bar.set_postfix_str(name)
 
     post = postprocess_link(rec, link, n_modes, all_links=True, stage=stage)
-    stage("writing")
     s = {"run_id": rec.info.run_id, **summary(post),
          "static_snapshots": snapshot_summary(post)}
+    stage("forcing by the output-step records")
+    if post.forcing != "records":  # the same link driven by the 1 ms records, to compare
+        s["elements_output_step_forcing"] = summary(postprocess_link(
+            rec, link, n_modes, forcing="records"))["elements"]
+    stage("writing")
     write_postproc(targets[0], to_record(post, rec.info.run_id, s))
     write_json(targets[1], s)
     _write_snapshots_vtu(run_dir, rec.params, {k: v[3] for k, v in post.snapshots.items()})

@@ -396,6 +396,7 @@ class Simulation:
     spectral_radius: float
     settle_time: float  # s, drive held at zero while the vehicle settles
     newton_tolerance: float  # Newton's relative residual tolerance per step
+    record_links: str  # links recorded at every step (LINKS: "49-51", "45-55,60", "all")
 
     def __post_init__(self) -> None:
         _in_range("simulation.t_end", self.t_end, 0.0, 1e4, open_lo=True)
@@ -428,10 +429,12 @@ class Params:
     def __post_init__(self) -> None:
         from trackchain.topology import Topology
 
-        right = Topology.of(self).links("right")
+        top = Topology.of(self)
+        right = top.links("right")
         _require(right[0] <= self.track.reference_link <= right[-1],
                  f"track.reference_link = {self.track.reference_link!r}: must be a right-chain "
                  f"link number in [{right[0]}, {right[-1]}]")
+        top.parse_links(self.simulation.record_links, "simulation.record_links")
 
 
 # --------------------------------------------------------------------------------------------

@@ -127,6 +127,38 @@ class Topology:
         return (cut if link == first else f"joint {link - 1}",
                 cut if link == last else f"joint {link}")
 
+    def parse_links(self, text: str, name: str = "links") -> list[int]:
+        """Link numbers of a LINKS text: numbers and ranges ``45-55,60``, ``all``, or ``""``
+        (none); ascending, each once. ParameterError naming ``name`` otherwise."""
+        from trackchain.errors import ParameterError
+
+        if not isinstance(text, str):
+            raise ParameterError(f"{name} = {text!r}: must be a text like '45-55,60' or 'all'")
+        if text.strip() == "all":
+            return list(self.link_bodies)
+        out: set[int] = set()
+        for part in filter(None, (p.strip() for p in text.split(","))):
+            lo, sep, hi = part.partition("-")
+            try:
+                a, b = int(lo), int(hi) if sep else int(lo)
+            except ValueError:
+                raise ParameterError(f"{name} = {text!r}: {part!r} is not a link number or "
+                                     "a range a-b (write e.g. '45-55,60' or 'all')") from None
+            if not (a <= b and a in self.link_bodies and b in self.link_bodies):
+                raise ParameterError(f"{name} = {text!r}: {part!r} must be link numbers in "
+                                     f"{self.link_range()}, ascending")
+            out.update(range(a, b + 1))
+        return sorted(out)
+
+    def chain_neighbours(self, links: list[int]) -> list[int]:
+        """``links`` with their neighbours along their chains (not across a cut), ascending."""
+        out = set(links)
+        for k in links:
+            chain = self.links(self.side_of_link(k))
+            i = chain.index(k)
+            out.update(chain[max(i - 1, 0): i + 2])
+        return sorted(out)
+
     def link_range(self) -> str:
         """The allowed link numbers as text, e.g. ``[23, 106]``."""
         return f"[{self.link_bodies[0]}, {self.link_bodies[-1]}]"

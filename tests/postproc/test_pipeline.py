@@ -41,14 +41,21 @@ def test_postprocess_command(run_dir, capsys):
     s = json.loads((run_dir / "postproc_summary.json").read_text())
     assert set(s["elements"]) == {"element_865_pin_region", "element_834_shoe_plate",
                                   "element_1354_max_shear"}
+    rec = read_results(run_dir / "results.h5")
     with h5py.File(run_dir / "postproc.h5") as f:
         assert f["modal_coordinates/dynamic"].shape[1] == 4
-        n_t = f["time"].shape[0]
-        assert f["all_links/P_dynamic"].shape == (n_t, 84, 4)  # every link
-        assert f["all_links/modal_forces/contact"].shape == (n_t, 84, 4)
+        # link 50 driven by its every-step loads, every link by the output-step records
+        assert f.attrs["forcing"] == "every_step" and s["forcing_dt_s"] == 2.5e-4
+        np.testing.assert_array_equal(f["time"][()], rec.every_step.time)
+        np.testing.assert_array_equal(f["all_links/time"][()], rec.time)
+        n_out = len(rec.time)
+        assert f["all_links/P_dynamic"].shape == (n_out, 84, 4)  # every link
+        assert f["all_links/modal_forces/contact"].shape == (n_out, 84, 4)
         li = list(f["all_links/links"][()]).index(50)
-        np.testing.assert_allclose(f["all_links/P_dynamic"][:, li],
-                                   f["modal_coordinates/dynamic"][()], rtol=1e-12, atol=1e-18)
+        by_records = postprocess_link(rec, 50, 4, forcing="records")
+        np.testing.assert_allclose(f["all_links/P_dynamic"][:, li], by_records.P_dynamic,
+                                   rtol=1e-12, atol=1e-18)
+    assert set(s["elements_output_step_forcing"]) == set(s["elements"])
     assert s["all_links_peak_modal_ratio"]["max"] > 0
     assert main(["figures", str(run_dir)]) == 0  # vehicle and post-processing figures
     names = {p.name for p in (run_dir / "figures").glob("*.png")}

@@ -42,7 +42,9 @@ def free_modes(K: sp.spmatrix, M: sp.spmatrix, n_modes: int, shift_hz: float = 1
         raise ValueError(f"n_modes = {n_modes}: must be >= 1")
     k = n_modes + N_RIGID
     sigma = -(2 * np.pi * shift_hz) ** 2
-    lam, vec = spla.eigsh(K.tocsc(), k=k, M=M.tocsc(), sigma=sigma, which="LM")
+    v0 = np.random.default_rng(0).standard_normal(K.shape[0])  # reproducible (ARPACK's own
+    # random start made the modes differ from call to call by 1e-9)
+    lam, vec = spla.eigsh(K.tocsc(), k=k, M=M.tocsc(), sigma=sigma, which="LM", v0=v0)
     order = np.argsort(lam)
     lam, vec = lam[order], vec[:, order]
     first_elastic = lam[N_RIGID]
@@ -51,6 +53,8 @@ def free_modes(K: sp.spmatrix, M: sp.spmatrix, n_modes: int, shift_hz: float = 1
                          f"{lam[:N_RIGID + 1]} (is the body free and connected?)")
     shapes = vec[:, N_RIGID:]
     shapes = shapes / np.sqrt(np.einsum("ik,ik->k", shapes, M @ shapes))
+    big = np.argmax(np.abs(shapes), axis=0)  # sign: the largest component positive
+    shapes = shapes * np.sign(shapes[big, np.arange(shapes.shape[1])])
     return Modes(np.sqrt(lam[N_RIGID:]) / (2 * np.pi), shapes, lam[:N_RIGID], vec[:, :N_RIGID])
 
 

@@ -9,6 +9,7 @@ version, a missing or misshapen dataset.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import typing
 from pathlib import Path
@@ -35,11 +36,11 @@ from trackchain.io.schema import (
 )
 
 
-def _write(path: str | Path, fmt: str, record) -> Path:
+def _write(path: str | Path, fmt: str, record, subs: dict | None = None) -> Path:
+    """Write ``record`` (and the records ``subs``, {group: record of the same class}, under
+    their group names) to ``path`` atomically."""
     path = Path(path)
     cls = type(record)
-    arrays = flatten(record)
-    check_shapes(cls, arrays, f"{path} (writing)")
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as f:
             f.attrs["format"] = fmt
@@ -47,21 +48,30 @@ def _write(path: str | Path, fmt: str, record) -> Path:
             for name, stored, spec in attribute_names(cls):
                 value = getattr(record.info, name)
                 f.attrs[stored] = to_json(value) if spec.dtype == "json" else value
-            for name, spec in datasets(cls):
-                a = np.asarray(arrays[name])
-                if spec.dtype == "str":
-                    a = np.array([str(x) for x in a], dtype="S")
-                kw = {}
-                if spec.shape[0] == "n" and a.size > COMPRESS_ABOVE:
-                    kw = {"chunks": (min(CHUNK_ROWS, a.shape[0]),) + a.shape[1:],
-                          "compression": "gzip", "compression_opts": 4, "shuffle": True}
-                d = f.create_dataset(name, data=a, **kw)
-                d.attrs["unit"], d.attrs["frame"], d.attrs["meaning"] = (
-                    spec.unit, spec.frame, spec.meaning)
+            for prefix, rec in [("", record)] + [(f"{g}/", r) for g, r in (subs or {}).items()]:
+                arrays = flatten(rec)
+                check_shapes(cls, arrays, f"{path} (writing {prefix or 'records'})")
+                _write_datasets(f, cls, arrays, prefix)
     return path
 
 
-def _read(path: str | Path, fmt: str, cls: type, what: str):
+def _write_datasets(f, cls: type, arrays: dict, prefix: str) -> None:
+    for name, spec in datasets(cls):
+        a = np.asarray(arrays[name])
+        if spec.dtype == "str":
+            a = np.array([str(x) for x in a], dtype="S")
+        kw = {}
+        if spec.shape[0] in ("n", "N") and a.size > COMPRESS_ABOVE:
+            kw = {"chunks": (min(CHUNK_ROWS, a.shape[0]),) + a.shape[1:],
+                  "compression": "gzip", "compression_opts": 4, "shuffle": True}
+        d = f.create_dataset(prefix + name, data=a, **kw)
+        d.attrs["unit"], d.attrs["frame"], d.attrs["meaning"] = (spec.unit, spec.frame,
+                                                                 spec.meaning)
+
+
+def _read(path: str | Path, fmt: str, cls: type, what: str, subs: tuple[str, ...] = ()):
+    """(arrays, attribute values, info class, {group: arrays} of the sub-records ``subs``
+    present in the file), every dataset and attribute checked."""
     path = Path(path)
     if not path.is_file():
         raise FileFormatError(f"{path}: no such {what} file")
@@ -91,22 +101,29 @@ def _read(path: str | Path, fmt: str, cls: type, what: str):
             except (TypeError, ValueError) as exc:  # JSONDecodeError is a ValueError
                 raise FileFormatError(f"{path}: attribute {stored} is not {spec.dtype} of "
                                       f"shape {spec.shape} ({exc})") from exc
-        arrays = {}
-        for name, spec in datasets(cls):
-            if name not in f or not isinstance(f[name], h5py.Dataset):
-                raise FileFormatError(f"{path}: missing dataset {name}")
-            try:
-                a = f[name][()]
-            except (OSError, RuntimeError) as exc:
-                raise FileFormatError(f"{path}: dataset {name} cannot be read, the file is "
-                                      f"truncated or damaged ({exc})") from exc
-            arrays[name] = _decoded(a, spec.dtype)
-            if arrays[name].dtype.kind not in KINDS[spec.dtype]:
-                raise FileFormatError(f"{path}: dataset {name} holds {a.dtype} values, "
-                                      f"expected {spec.dtype}")
-    check_shapes(cls, arrays, str(path))
+        arrays = _read_datasets(f, path, cls, "")
+        sub_arrays = {g: _read_datasets(f, path, cls, f"{g}/") for g in subs if g in f}
     info_cls = typing.get_type_hints(cls)["info"]
-    return arrays, values, info_cls
+    return arrays, values, info_cls, sub_arrays
+
+
+def _read_datasets(f, path: Path, cls: type, prefix: str) -> dict[str, np.ndarray]:
+    arrays = {}
+    for name, spec in datasets(cls):
+        where = prefix + name
+        if where not in f or not isinstance(f[where], h5py.Dataset):
+            raise FileFormatError(f"{path}: missing dataset {where}")
+        try:
+            a = f[where][()]
+        except (OSError, RuntimeError) as exc:
+            raise FileFormatError(f"{path}: dataset {where} cannot be read, the file is "
+                                  f"truncated or damaged ({exc})") from exc
+        arrays[name] = _decoded(a, spec.dtype)
+        if arrays[name].dtype.kind not in KINDS[spec.dtype]:
+            raise FileFormatError(f"{path}: dataset {where} holds {a.dtype} values, "
+                                  f"expected {spec.dtype}")
+    check_shapes(cls, arrays, f"{path}" + (f" ({prefix[:-1]})" if prefix else ""))
+    return arrays
 
 
 KINDS = {"float": "f", "int": "iu", "str": "U", "bool": "b"}  # numpy dtype kinds allowed
@@ -138,8 +155,10 @@ def _decoded(a: np.ndarray, dtype: str) -> np.ndarray:
 
 # --------------------------------------------------------------------------------------------
 def write_results(path: str | Path, record: RunRecord) -> Path:
-    """Write the records of a run to ``path`` (HDF5) atomically."""
-    return _write(path, RESULTS_FORMAT, record)
+    """Write the records of a run to ``path`` (HDF5) atomically, with its every-step
+    records (``record.every_step``) under ``every_step/``."""
+    subs = {"every_step": record.every_step} if record.every_step is not None else {}
+    return _write(path, RESULTS_FORMAT, record, subs)
 
 
 def read_results(path: str | Path) -> RunRecord:
@@ -148,19 +167,30 @@ def read_results(path: str | Path) -> RunRecord:
     from trackchain.params import params_from_dict
     from trackchain.topology import CONTACT_KINDS, Topology
 
-    arrays, values, info_cls = _read(path, RESULTS_FORMAT, RunRecord, "results")
+    arrays, values, info_cls, subs = _read(path, RESULTS_FORMAT, RunRecord, "results",
+                                           ("every_step",))
     try:
         values["params"] = params_from_dict(values["params"])
     except InputError as exc:
         raise FileFormatError(f"{path}: its parameters are not valid here ({exc})") from exc
     top = Topology.of(values["params"])
-    for name, expected in (("bodies/number", top.moving_bodies), ("joints/number", top.joints),
-                           ("contact/link_number", top.link_bodies),
-                           ("contact/kinds", list(CONTACT_KINDS))):
+    info = info_cls(**values)
+    numbering = (("bodies/number", top.moving_bodies), ("joints/number", top.joints),
+                 ("contact/link_number", top.link_bodies), ("contact/kinds", CONTACT_KINDS))
+    for name, expected in numbering:
         if list(arrays[name]) != list(expected):
             raise FileFormatError(f"{path}: dataset {name} does not match the numbering of "
                                   "the file's parameters")
-    return build(RunRecord, arrays, info_cls(**values))
+    every = None
+    if "every_step" in subs:
+        sub = subs["every_step"]
+        for name, expected in numbering:  # a subset, in the same order
+            got = list(sub[name])
+            if [x for x in expected if x in got] != got or len(set(got)) != len(got):
+                raise FileFormatError(f"{path}: dataset every_step/{name} is not a subset of "
+                                      "the file's numbering")
+        every = build(RunRecord, sub, info)
+    return dataclasses.replace(build(RunRecord, arrays, info), every_step=every)
 
 
 def write_postproc(path: str | Path, record: PostprocRecord) -> Path:
@@ -170,5 +200,5 @@ def write_postproc(path: str | Path, record: PostprocRecord) -> Path:
 
 def read_postproc(path: str | Path) -> PostprocRecord:
     """The post-processing record of a postproc file, every dataset checked."""
-    arrays, values, info_cls = _read(path, POSTPROC_FORMAT, PostprocRecord, "postproc")
+    arrays, values, info_cls, _ = _read(path, POSTPROC_FORMAT, PostprocRecord, "postproc")
     return build(PostprocRecord, arrays, info_cls(**values))

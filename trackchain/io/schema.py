@@ -5,9 +5,10 @@ and meaning; the groups nest as the HDF5 file does (``RunRecord.contact.force_gl
 dataset ``contact/force_global``). The writer, the readers (which check every dataset against
 it) and the tables of ``docs/results.md`` all come from these classes. Pure Python and numpy.
 
-Shape symbols: ``n`` records (output steps), ``B`` moving bodies, ``J`` revolute joints,
-``K`` contact kinds, ``L`` links, ``M`` elastic modes, ``P`` named elements (picks), ``E`` FE
-elements, ``S`` static snapshots; digits are fixed sizes.
+Shape symbols: ``n`` records, ``N`` output-step records (postproc.h5's every-link arrays),
+``B`` bodies, ``J`` revolute joints, ``K`` contact kinds, ``L`` links, ``M`` elastic modes,
+``P`` named elements (picks), ``E`` FE elements, ``S`` static snapshots; digits are fixed
+sizes.
 """
 
 from __future__ import annotations
@@ -158,6 +159,9 @@ class RunRecord:
     cut: Cut = group()
     contact: Contact = group()
     sprocket: Sprocket = group()
+    # the every-step records of the analysed links (simulation.record_links): the same
+    # layout under ``every_step/``, its bodies, joints and links a subset; None if not kept
+    every_step: RunRecord | None = field(default=None, metadata={"sub_record": True})
 
     @property
     def params(self):
@@ -246,21 +250,23 @@ class Elements:
 
 @dataclass(frozen=True)
 class AllLinksModalForces:
-    contact: np.ndarray = ds(("n", "L", "M"), "N/kg^0.5", "", "contact modal forces of every "
+    contact: np.ndarray = ds(("N", "L", "M"), "N/kg^0.5", "", "contact modal forces of every "
                              "link")
-    joints: np.ndarray = ds(("n", "L", "M"), "N/kg^0.5", "", "joint modal forces")
-    gravity: np.ndarray = ds(("n", "L", "M"), "N/kg^0.5", "", "gravity")
-    inertia: np.ndarray = ds(("n", "L", "M"), "N/kg^0.5", "", "rigid-body inertia")
-    centrifugal: np.ndarray = ds(("n", "L", "M"), "N/kg^0.5", "", "centrifugal")
+    joints: np.ndarray = ds(("N", "L", "M"), "N/kg^0.5", "", "joint modal forces")
+    gravity: np.ndarray = ds(("N", "L", "M"), "N/kg^0.5", "", "gravity")
+    inertia: np.ndarray = ds(("N", "L", "M"), "N/kg^0.5", "", "rigid-body inertia")
+    centrifugal: np.ndarray = ds(("N", "L", "M"), "N/kg^0.5", "", "centrifugal")
 
 
 @dataclass(frozen=True)
 class AllLinks:
+    time: np.ndarray = ds(("N",), "s", "", "the output-step records' times (every link is "
+                          "post-processed from those, the forcing of all_links)")
     links: np.ndarray = ds(("L",), "", "", "link numbers", "int")
     modal_forces: AllLinksModalForces = group()
-    P_dynamic: np.ndarray = ds(("n", "L", "M"), "kg^0.5 m", "", "dynamic modal coordinates "
+    P_dynamic: np.ndarray = ds(("N", "L", "M"), "kg^0.5 m", "", "dynamic modal coordinates "
                                "of every link")
-    P_static: np.ndarray = ds(("n", "L", "M"), "kg^0.5 m", "", "static ones")
+    P_static: np.ndarray = ds(("N", "L", "M"), "kg^0.5 m", "", "static ones")
 
 
 @dataclass(frozen=True)
@@ -279,6 +285,9 @@ class Snapshots:
 class PostprocInfo:
     run_id: str = attr("", "run id of the results.h5 this file was computed from", "str")
     link: int = attr("", "the post-processed link", "int")
+    forcing: str = attr("", "the loads that drove the link's modal equations: every_step "
+                        "(the every-step records) or records (the output-step records)",
+                        "str")
     trackchain_version: str = attr("", "version that wrote the file", "str")
     summary: Any = attr("", "postproc_summary.json's content (stored as JSON, "
                         "`summary_json`)", "json")
@@ -289,7 +298,8 @@ class PostprocRecord:
     """The post-processing of one link (``postproc.h5``), output step first."""
 
     info: PostprocInfo
-    time: np.ndarray = ds(("n",), "s", "", "time of each record (as results.h5)")
+    time: np.ndarray = ds(("n",), "s", "", "time of each sample of the link's forcing (the "
+                          "every-step records' or the output-step records')")
     frequencies_hz: np.ndarray = ds(("M",), "Hz", "", "free-free frequencies of the modes used")
     damping_ratio: np.ndarray = ds(("M",), "", "", "modal damping ratios (Table II / 100)")
     modal_forces: ModalForces = group()
@@ -304,6 +314,10 @@ class PostprocRecord:
 # --------------------------------------------------------------------------------------------
 # Walking the description
 # --------------------------------------------------------------------------------------------
+def _is_sub_record(f: dataclasses.Field) -> bool:
+    return bool(f.metadata.get("sub_record"))
+
+
 def _is_group(f: dataclasses.Field) -> bool:
     return bool(f.metadata.get("group"))
 
@@ -315,7 +329,7 @@ def datasets(cls: type, prefix: str = "") -> list[tuple[str, Spec]]:
     hints = typing.get_type_hints(cls)
     out = []
     for f in dataclasses.fields(cls):
-        if f.name == "info":
+        if f.name == "info" or _is_sub_record(f):
             continue
         path = f"{prefix}{f.name}"
         if _is_group(f):
@@ -352,6 +366,8 @@ def build(cls: type, arrays: dict[str, np.ndarray], info: Any, prefix: str = "")
     hints = typing.get_type_hints(cls)
     kwargs = {}
     for f in dataclasses.fields(cls):
+        if _is_sub_record(f):
+            continue
         if f.name == "info":
             kwargs["info"] = info
         elif _is_group(f):
@@ -440,8 +456,19 @@ time-indexed datasets of more than {COMPRESS_ABOVE} values are stored in chunks 
 
 Shape symbols: `n` records, `B` moving bodies (105: bodies 2-106), `J` revolute joints (102),
 `K` contact kinds (6), `L` links (84), `M` elastic modes, `P` named elements (3), `E` FE
-elements of the paper mesh (1488), `S` static snapshots (2); the counts in brackets are the
-paper vehicle's. Frames: `global` (X forward, Y up, Z lateral), `body` (the body's
+elements of the paper mesh (1488), `S` static snapshots (2), `N` the output-step records
+(postproc.h5's every-link arrays); the counts in brackets are the paper vehicle's
+output-step records.
+
+**Every-step records.** The links of `simulation.record_links` (default `49-51`: the
+reference link 50 and its neighbours, `all` allowed) are also recorded at every simulation
+step (2.5e-4 s), under `every_step/` with exactly the datasets below (`every_step/time`,
+`every_step/bodies/position`, ...). There `B` is those links and their chain neighbours
+(48-52), `J` the joints at their pins (48-51), `L` the recorded links (49-51), and `n` the
+steps (t = 0 ... t_end, 14 001 for 3.5 s); `cut/force` and `sprocket/angle` are complete.
+The post-processor drives a recorded link's modal equations with these every-step loads.
+
+Frames: `global` (X forward, Y up, Z lateral), `body` (the body's
 centroidal frame), `link` (the link frame: x rear pin to front pin, y towards the rails,
 z along the pins).
 

@@ -62,7 +62,8 @@ class Runner:
         self.rows_wheels = np.array([row[b] for b in top.wheel_bodies])
         self.loads = [self.veh.link_loads[b] for b in top.link_bodies] + [
             self.veh.wheel_loads[b] for b in top.wheel_bodies]
-        self.timing = {"state": 0.0, "contact": 0.0, "loads": 0.0, "record": 0.0}
+        self.timing = {"state": 0.0, "contact": 0.0, "loads": 0.0, "record": 0.0,
+                       "every_step": 0.0}
         self._loaded = np.ones(len(self.loads), bool)  # loads last set to a non-zero value
         n_l, n_w = len(top.link_bodies), len(top.wheel_bodies)
         # largest |force| (kinds, links) N of every step since the last record
@@ -82,6 +83,16 @@ class Runner:
             qtt = sd.GetODE2Coordinates_tt(exu.ConfigurationType.Current)[self.coord]
             q = predict_positions(q, qt, qtt, predict)
         return q[:, :3], q[:, 3:], qt[:, :3], qt[:, 3:]
+
+    def current_coordinates(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The current coordinates of every moving body as integrated: q (nb, 7) = position
+        and Euler parameters, and their first and second time derivatives."""
+        import exudyn as exu
+
+        sd, cur = self.mbs.systemData, exu.ConfigurationType.Current
+        return (sd.GetODE2Coordinates(cur)[self.coord] + self.q_ref,
+                sd.GetODE2Coordinates_t(cur)[self.coord],
+                sd.GetODE2Coordinates_tt(cur)[self.coord])
 
     def body_states(self, predict: float = 0.0) -> BodyStates:
         R, ep, v, ept = self.states(predict)

@@ -8,6 +8,7 @@ drive is prescribed for the end of the step it acts in.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 import uuid
 from dataclasses import dataclass
@@ -59,7 +60,8 @@ class RunResult:
     def wall_split(self) -> dict[str, float]:
         """The wall seconds and their parts, as summary.json reports them."""
         return {"wall_s": self.wall_s, "solver_s": self.solver_s, "contact_s": self.contact_s,
-                "coupling_s": self.coupling_s, "record_s": self.timing["record"]}
+                "coupling_s": self.coupling_s, "record_s": self.timing["record"],
+                "record_every_step_s": self.timing.get("every_step", 0.0)}
 
 
 def run(params: Params, t_end: float | None = None, dt: float | None = None,
@@ -79,6 +81,8 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
     out_every = round(sim.output_dt / h)  # whole multiples (Simulation validates them)
     r = runner or Runner(params)
     rec = Recorder(r)
+    chosen = r.topology.parse_links(sim.record_links, "simulation.record_links")
+    every = Recorder(r, chosen) if chosen else None  # the analysed links, every step
     state = {"done": 0, "fail": ""}  # steps completed; the state is at done * h
     bar = None
     if progress:
@@ -88,9 +92,15 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
 
     def take_record(k: int) -> None:
         t0 = time.perf_counter()
-        rec.record(k * h, r.applied, r.peak)  # the loads of the step that ended at it
-        r.peak[:] = 0.0
-        r.timing["record"] += time.perf_counter() - t0
+        if k % out_every == 0:
+            rec.record(k * h, r.applied, r.peak)  # the loads of the step that ended at it
+            r.peak[:] = 0.0
+        t1 = time.perf_counter()
+        if every is not None:
+            f = r.applied.per_kind
+            every.record(k * h, r.applied, np.sqrt(np.sum(f * f, -1)))
+        r.timing["record"] += t1 - t0
+        r.timing["every_step"] += time.perf_counter() - t1
 
     def pre_step(mbs_, t_next: float) -> bool:
         k = state["done"]  # the state is at k h; the step ends at t_next = (k + 1) h
@@ -103,8 +113,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
                                  "cause: contact penetration too deep for the step size "
                                  "(reduce dt)")
                 return False
-            if k % out_every == 0:
-                take_record(k)
+            take_record(k)
             set_drive(r.veh, t_next)  # the drive constraint holds at the step's end
             r.apply_contact(s, h)
         except KeyboardInterrupt:
@@ -138,4 +147,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
                    links="rigid", dt=h, output_dt=sim.output_dt, link_mass_kg=props.mass,
                    link_center_of_mass_m=props.center_of_mass, link_inertia_kgm2=props.inertia,
                    params=params)
-    return RunResult(rec.to_record(info), state["done"], wall, dict(r.timing))
+    record = rec.to_record(info)
+    if every is not None:
+        record = dataclasses.replace(record, every_step=every.to_record(info))
+    return RunResult(record, state["done"], wall, dict(r.timing))

@@ -30,7 +30,8 @@ class LinkReactions:
 
 
 def link_reactions(rec: RunRecord) -> LinkReactions:
-    """Reactions on every link of a run record."""
+    """Reactions on every link of a run record (the whole vehicle's records, or the
+    every-step records of some links, which hold the joints at their pins)."""
     top = rec.topology
     links = np.asarray(rec.contact.link_number)
     A = rotation_from_ep(rec.bodies.euler_parameters)  # (n_t, nb, 3, 3)
@@ -43,24 +44,25 @@ def link_reactions(rec: RunRecord) -> LinkReactions:
     cut = rec.cut.force  # (n_t, side, pin end, 3): force on the marker-0 link (the last)
     s = rec.params.cut_joint.pin_end_spacing
     u_end = np.array([[0.0, 0.0, -s / 2], [0.0, 0.0, s / 2]])  # cut elements from the pin
-    for side_i, side in enumerate(SIDES):
+    for li, k in enumerate(int(k) for k in links):
+        side = top.side_of_link(k)
+        side_i = SIDES.index(side)
         last, first = top.cut_joint(side)
-        for k in top.links(side):
-            li, row = rec.link_index(k), rec.body_row(k)
-            if k != first:
-                ji = rec.joint_index(k - 1)
-                out["rf"][:, li], out["rm"][:, li] = -F0[:, ji], -M0[:, ji]
-            else:  # first link: the cut element pulls its rear pin
-                f = -cut[:, side_i]
-                out["rf"][:, li] = f.sum(1)
-                out["rm"][:, li] = np.cross(np.einsum("tij,ej->tei", A[:, row], u_end), f).sum(1)
-            if k != last:
-                ji = rec.joint_index(k)
-                out["ff"][:, li], out["fm"][:, li] = F0[:, ji], M0[:, ji]
-            else:  # last link: the cut element acts on its front pin
-                f = cut[:, side_i]
-                out["ff"][:, li] = f.sum(1)
-                out["fm"][:, li] = np.cross(np.einsum("tij,ej->tei", A[:, row], u_end), f).sum(1)
+        row = rec.body_row(k)
+        if k != first:
+            ji = rec.joint_index(k - 1)
+            out["rf"][:, li], out["rm"][:, li] = -F0[:, ji], -M0[:, ji]
+        else:  # first link: the cut element pulls its rear pin
+            f = -cut[:, side_i]
+            out["rf"][:, li] = f.sum(1)
+            out["rm"][:, li] = np.cross(np.einsum("tij,ej->tei", A[:, row], u_end), f).sum(1)
+        if k != last:
+            ji = rec.joint_index(k)
+            out["ff"][:, li], out["fm"][:, li] = F0[:, ji], M0[:, ji]
+        else:  # last link: the cut element acts on its front pin
+            f = cut[:, side_i]
+            out["ff"][:, li] = f.sum(1)
+            out["fm"][:, li] = np.cross(np.einsum("tij,ej->tei", A[:, row], u_end), f).sum(1)
     return LinkReactions(links, out["rf"], out["rm"], out["ff"], out["fm"])
 
 

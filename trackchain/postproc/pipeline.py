@@ -62,7 +62,8 @@ class LinkPost:
     node_displacement_static: np.ndarray
     rear_force_link: np.ndarray  # (n_t, 3) N, joint reaction at the rear pin, link frame
     front_force_link: np.ndarray
-    all_links: dict | None = None  # groups (n_t, n_links, K), P_dynamic, P_static
+    forcing: str  # "every_step" or "records": the loads that drove the modal equations
+    all_links: dict | None = None  # groups (N, n_links, K), P_dynamic, P_static, time (N,)
     snapshots: dict | None = None  # kind -> (record index, F (3,), M (3,), von Mises (ne,))
 
 
@@ -126,15 +127,37 @@ def static_snapshots(rec: RunRecord, fe: LinkFE, li: int, A: np.ndarray) -> dict
     return out
 
 
+FORCINGS = ("every_step", "records")  # the loads that drive the modal equations
+
+
+def forcing_record(rec: RunRecord, link: int, forcing: str = "auto") -> tuple[RunRecord, str]:
+    """The record whose loads drive ``link``'s modal equations, and its name: the every-step
+    records if the link was recorded at every step (``auto`` or ``every_step``), else the
+    output-step records (``records``, or ``auto`` without every-step records of the link)."""
+    every = rec.every_step
+    has_every = every is not None and link in list(every.contact.link_number)
+    if forcing not in ("auto",) + FORCINGS:
+        raise ParameterError(f"forcing = {forcing!r}: must be one of auto, "
+                             f"{', '.join(FORCINGS)}")
+    if forcing == "every_step" and not has_every:
+        raise ParameterError(f"link = {link}: not recorded at every step in this run "
+                             "(simulation.record_links); use forcing = records")
+    if forcing == "records" or not has_every:
+        return rec, "records"
+    return every, "every_step"
+
+
 def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: str = "paper",
-                     all_links: bool = False, stage=None) -> LinkPost:
-    """Post-process ``link`` of the run ``rec``; with ``all_links`` also the modal forces and
-    coordinates of every link, and the clamped static snapshots. ``stage(name)``, if given,
-    is called as each of ``STAGES`` starts (progress)."""
+                     all_links: bool = False, stage=None, forcing: str = "auto") -> LinkPost:
+    """Post-process ``link`` of the run ``rec``, its modal equations driven by the loads of
+    ``forcing_record(rec, link, forcing)``; with ``all_links`` also the modal forces and
+    coordinates of every link (from the output-step records) and the clamped static
+    snapshots. ``stage(name)``, if given, is called as each of ``STAGES`` starts."""
     stage = stage or (lambda name: None)
     rec.topology.check_link(link)
-    if len(rec.time) < 2:
-        raise ParameterError(f"results: {len(rec.time)} record(s); the modal response needs "
+    src, used = forcing_record(rec, link, forcing)
+    if len(src.time) < 2:
+        raise ParameterError(f"results: {len(src.time)} record(s); the modal response needs "
                              "at least 2 (a longer run)")
     zeta = modal_damping_ratios(n_modes)  # refuses n_modes outside Table II's [1, 10]
     params = rec.params
@@ -142,16 +165,16 @@ def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: st
     fe = build_link(params.link, mesh)
     modes = link_modes(fe, n_modes)  # consistent mass only: no lumped solve needed here
     ml = ModalLink.from_fe(fe, modes)
-    li = rec.link_index(link)
-    t = rec.time
+    li = src.link_index(link)
+    t = src.time
     stage("joint reactions")
-    rx = link_reactions(rec)
+    rx = link_reactions(src)
     com = fe.props.center_of_mass
-    groups, singles, A = link_modal_forces(rec, ml, rx, li, com, params.link.geometry.pitch)
+    pitch = params.link.geometry.pitch
+    groups, singles, A = link_modal_forces(src, ml, rx, li, com, pitch)
     w = modes.omega
     total = sum(groups.values())
-    dt = float(t[1] - t[0])
-    P_dyn, _ = duhamel_recursive(dt, total, w, zeta)
+    P_dyn, _ = duhamel_recursive(float(t[1] - t[0]), total, w, zeta)
     P_sta = sum(groups[g] for g in STATIC_ORIGINS) / w**2
     stage("stresses")
     sm = link_stress_modes(fe, modes)  # (K, ne, 6)
@@ -161,17 +184,17 @@ def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: st
     s_sta = np.einsum("tk,kei->tei", P_sta, sm[:, pick_idx])
     vm_dyn_all = _peak_von_mises(P_dyn, sm)
     vm_sta_all = _peak_von_mises(P_sta, sm)
-    r_f, r_m = newton_euler_residual(rec, rx)
+    r_f, r_m = newton_euler_residual(src, rx)
     peak_f = float(max(np.abs(rx.rear_force).max(), np.abs(rx.front_force).max()))
     every, snaps = None, None
     if all_links:
         stage("every link")
-        g_all, Pd_all, Ps_all = all_links_modal(rec, ml, rx, com, params.link.geometry.pitch,
-                                                w, zeta)
+        rx_all = rx if src is rec else link_reactions(rec)
+        g_all, Pd_all, Ps_all = all_links_modal(rec, ml, rx_all, com, pitch, w, zeta)
         every = {"groups": g_all, "P_dynamic": Pd_all, "P_static": Ps_all,
-                 "links": np.asarray(rec.contact.link_number)}
+                 "links": np.asarray(rec.contact.link_number), "time": rec.time}
         stage("static snapshots")
-        snaps = static_snapshots(rec, fe, li, A)
+        snaps = static_snapshots(src, fe, li, A)
     node = fe.mesh.picks["node_696_pin_longitudinal"]
     phi_node = modes.shapes.reshape(-1, 3, n_modes)[node]  # (3, K)
     At = np.swapaxes(A, -1, -2)
@@ -180,7 +203,7 @@ def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: st
                     float(np.abs(r_f[1:]).max()), float(np.abs(r_m[1:]).max()), peak_f,
                     P_dyn @ phi_node.T, P_sta @ phi_node.T,
                     np.einsum("tij,tj->ti", At, rx.rear_force[:, li]),
-                    np.einsum("tij,tj->ti", At, rx.front_force[:, li]), every, snaps)
+                    np.einsum("tij,tj->ti", At, rx.front_force[:, li]), used, every, snaps)
 
 
 def _peak_von_mises(P: np.ndarray, sm: np.ndarray, chunk: int = 256) -> np.ndarray:
@@ -195,7 +218,9 @@ def _peak_von_mises(P: np.ndarray, sm: np.ndarray, chunk: int = 256) -> np.ndarr
 
 def summary(post: LinkPost) -> dict:
     """postproc_summary.json: peaks of the named elements, ratios, residuals, force shares."""
-    out = {"link": post.link, "frequencies_hz": post.frequencies_hz.tolist(),
+    out = {"link": post.link, "forcing": post.forcing,
+           "forcing_dt_s": float(post.time[1] - post.time[0]),
+           "frequencies_hz": post.frequencies_hz.tolist(),
            "damping_ratio": post.damping.tolist(),
            "newton_euler_force_residual_N": post.ne_force_residual,
            "newton_euler_moment_residual_Nm": post.ne_moment_residual,
@@ -243,7 +268,7 @@ def to_record(post: LinkPost, run_id: str, summary: dict) -> s.PostprocRecord:
     snaps = post.snapshots
     a = post.all_links
     return s.PostprocRecord(
-        info=s.PostprocInfo(run_id=run_id, link=post.link,
+        info=s.PostprocInfo(run_id=run_id, link=post.link, forcing=post.forcing,
                             trackchain_version=trackchain.__version__, summary=summary),
         time=post.time, frequencies_hz=post.frequencies_hz, damping_ratio=post.damping,
         modal_forces=s.ModalForces(**{f: mf[f] for f in s.ModalForces.__dataclass_fields__}),
@@ -253,8 +278,8 @@ def to_record(post: LinkPost, run_id: str, summary: dict) -> s.PostprocRecord:
                       post.node_displacement_static),
         reactions=s.Reactions(post.rear_force_link, post.front_force_link),
         elements=s.Elements(post.peak_vm_dynamic, post.peak_vm_static),
-        all_links=s.AllLinks(a["links"], s.AllLinksModalForces(**a["groups"]), a["P_dynamic"],
-                             a["P_static"]),
+        all_links=s.AllLinks(a["time"], a["links"], s.AllLinksModalForces(**a["groups"]),
+                             a["P_dynamic"], a["P_static"]),
         snapshots=s.Snapshots(np.array(list(snaps)),
                               np.array([post.time[v[0]] for v in snaps.values()]),
                               np.array([v[1] for v in snaps.values()]),

@@ -1,0 +1,84 @@
+"""The decoupled route driven by the loads of every simulation step.
+
+References: an independent ODE solution (scipy's DOP853) of the same modal equations
+P'' + 2 zeta w P' + w^2 P = Q(t) with Q linear between the samples; the link's Newton-Euler
+balance with the every-step records alone; the output-step records, which the every-step
+records must equal at their common times.
+"""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from trackchain.model.simulate import run
+from trackchain.params import load_params
+from trackchain.postproc.equilibrium import link_reactions, newton_euler_residual
+from trackchain.postproc.pipeline import postprocess_link
+
+P = load_params()
+
+
+@pytest.fixture(scope="module")
+def rec():
+    return run(P, t_end=0.04, progress=False).record
+
+
+def test_every_step_records_hold_the_analysed_links(rec):
+    e = rec.every_step
+    h = P.simulation.dt
+    np.testing.assert_allclose(e.time, np.arange(len(e.time)) * h, rtol=0, atol=1e-15)
+    assert list(e.contact.link_number) == [49, 50, 51]  # simulation.record_links
+    assert list(e.bodies.number) == [48, 49, 50, 51, 52]  # and their chain neighbours
+    assert list(e.joints.number) == [48, 49, 50, 51]  # the joints at their pins
+    every = round(P.simulation.output_dt / h)
+    for path, a in (("position", e.bodies.position), ("acceleration", e.bodies.acceleration),
+                    ("euler_parameters", e.bodies.euler_parameters)):
+        full = getattr(rec.bodies, path)[:, [rec.body_row(b) for b in e.bodies.number]]
+        np.testing.assert_array_equal(a[::every], full, err_msg=path)
+    full = rec.contact.force_global[:, :, [rec.link_index(k) for k in e.contact.link_number]]
+    np.testing.assert_array_equal(e.contact.force_global[::every], full)
+    np.testing.assert_array_equal(e.joints.multipliers[::every],
+                                  rec.joints.multipliers[:, [rec.joint_index(j)
+                                                             for j in e.joints.number]])
+
+
+def test_newton_euler_balance_from_the_every_step_records_alone(rec):
+    e = rec.every_step
+    rx = link_reactions(e)
+    r_f, r_m = newton_euler_residual(e, rx)
+    peak = np.abs(rx.rear_force).max()
+    assert peak > 1e3
+    assert np.abs(r_f[1:]).max() < 1e-6 * peak
+    assert np.abs(r_m[1:]).max() < 1e-6 * peak * 0.2
+
+
+def test_duhamel_of_every_step_forcing_matches_an_ode_solution(rec):
+    post = postprocess_link(rec, 50, 4)
+    assert post.forcing == "every_step"
+    t = post.time
+    Q = sum(post.modal_forces[g] for g in ("contact", "joints", "gravity", "inertia",
+                                           "centrifugal"))
+    w = 2 * np.pi * post.frequencies_hz
+    z = post.damping
+    assert np.abs(Q).max() > 0
+
+    def rhs(time, y):
+        q = np.array([np.interp(time, t, Q[:, k]) for k in range(len(w))])
+        p, v = y[: len(w)], y[len(w):]
+        return np.concatenate([v, q - 2 * z * w * v - w**2 * p])
+
+    sol = solve_ivp(rhs, (t[0], t[-1]), np.zeros(2 * len(w)), method="DOP853", t_eval=t,
+                    rtol=1e-11, atol=1e-22, max_step=(t[1] - t[0]) / 4)
+    ode = sol.y[: len(w)].T
+    peak = np.abs(ode).max(axis=0)
+    err = np.abs(post.P_dynamic - ode).max(axis=0)
+    print("Duhamel vs ODE, relative to the peak:", err / peak)
+    assert np.all(err < 1e-6 * peak)
+
+
+def test_forcing_of_a_link_not_recorded_every_step_is_refused(rec):
+    from trackchain.errors import ParameterError
+
+    assert postprocess_link(rec, 30, 2).forcing == "records"
+    with pytest.raises(ParameterError, match="link = 30: not recorded at every step"):
+        postprocess_link(rec, 30, 2, forcing="every_step")
