@@ -71,15 +71,22 @@ def bench_vehicle(t_end: float, halving_t_end: float) -> dict:
            # reading the states from Exudyn and setting the loads
            "coupling_s": round(res.coupling_s, 2),
            "record_s": round(res.timing["record"], 2),
+           # the every-step records of simulation.record_links (49-51)
+           "record_every_step_s": round(res.timing["every_step"], 3),
+           "record_every_step_share": round(res.timing["every_step"] / res.wall_s, 4),
            "solver_s": round(res.solver_s, 2),
            "wall_s_per_simulated_s": round(res.wall_s / sim_t, 2),
            "contact_share": round(res.contact_s / res.wall_s, 3),
            "contact_and_coupling_share": round((res.contact_s + res.coupling_s) / res.wall_s,
                                                3),
            "final_chassis_velocity_mps": s["final_chassis_velocity_mps"]}
+    from trackchain.postproc.pipeline import postprocess_link, summary
+
     halving = {}
     for dt in (params.simulation.dt, params.simulation.dt / 2):
         rec = run(params, t_end=halving_t_end, dt=dt, progress=False).record
+        # link 50's named elements, its modal equations driven by every step's loads
+        elements = summary(postprocess_link(rec, params.track.reference_link))["elements"]
         ch = rec.body_row(2)
         l50 = rec.body_row(params.track.reference_link)
         t = rec.time
@@ -95,13 +102,20 @@ def bench_vehicle(t_end: float, halving_t_end: float) -> dict:
             "median_link_peak_contact_force_N": {
                 k: float(np.median(peaks[j][peaks[j] > 0])) if (peaks[j] > 0).any() else 0.0
                 for j, k in enumerate(rec.kinds)},
+            "link50_peak_stress_Pa": {name: {"dynamic": e["peak_dynamic_Pa"],
+                                             "static": e["peak_static_Pa"]}
+                                      for name, e in elements.items()},
         }
     a, b = list(halving.values())
     diff = np.abs(np.array(a["link50_position_m"]) - np.array(b["link50_position_m"])).max()
     out["step_halving"] = {"t_end_s": halving_t_end, "runs": halving,
                            "link50_max_difference_m": float(diff),
                            "acceleration_difference_mps2": abs(
-                               a["chassis_acceleration_mps2"] - b["chassis_acceleration_mps2"])}
+                               a["chassis_acceleration_mps2"] - b["chassis_acceleration_mps2"]),
+                           "link50_peak_stress_change": {
+                               name: {kind: b["link50_peak_stress_Pa"][name][kind] / v - 1
+                                      for kind, v in e.items()}
+                               for name, e in a["link50_peak_stress_Pa"].items()}}
     return out
 
 

@@ -60,6 +60,10 @@ def test_bench_vehicle_small(tmp_path):
     v = json.loads(out.read_text())["vehicle"]
     assert v["completed"] and v["wall_s"] > 0 and 0 < v["contact_share"] < 1
     assert len(v["step_halving"]["runs"]) == 2
+    assert 0 < v["record_every_step_share"] < 1
+    change = v["step_halving"]["link50_peak_stress_change"]
+    assert set(change) == {"element_865_pin_region", "element_834_shoe_plate",
+                           "element_1354_max_shear"}
 
 
 def test_bench_postproc_small(tmp_path):
