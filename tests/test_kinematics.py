@@ -41,3 +41,14 @@ def test_global_angular_velocity_against_finite_differences():
     W = A_dot @ np.swapaxes(rotation_from_ep(ep), 1, 2)  # skew(omega)
     w_fd = np.stack([W[:, 2, 1], W[:, 0, 2], W[:, 1, 0]], -1)
     np.testing.assert_allclose(omega_global(ep, ep_t), w_fd, atol=1e-8)
+
+
+def test_omega_body_is_g_bar_times_the_rates():
+    from trackchain.kinematics import G_bar, omega_body
+
+    rng = np.random.default_rng(3)
+    ep = rng.normal(size=(20, 4))
+    ep_t = rng.normal(size=(20, 4))
+    e = ep / np.linalg.norm(ep, axis=1, keepdims=True)
+    np.testing.assert_allclose(omega_body(ep, ep_t), np.einsum("nij,nj->ni", G_bar(e), ep_t),
+                               rtol=1e-13, atol=1e-13)

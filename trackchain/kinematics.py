@@ -44,6 +44,18 @@ def omega_global(ep: np.ndarray, ep_t: np.ndarray) -> np.ndarray:
                          -e3 * d0 - e2 * d1 + e1 * d2 + e0 * d3], -1)
 
 
+def omega_body(ep: np.ndarray, ep_t: np.ndarray) -> np.ndarray:
+    """G-bar(ep) ep_t (..., 3): the body-frame angular velocity for Euler-parameter rates
+    ep_t (or the angular acceleration for ep_tt), ep (..., 4) normalised first; one
+    expression (faster than building G-bar)."""
+    e = ep / np.linalg.norm(ep, axis=-1, keepdims=True)
+    e0, e1, e2, e3 = np.moveaxis(e, -1, 0)
+    d0, d1, d2, d3 = np.moveaxis(ep_t, -1, 0)
+    return 2 * np.stack([-e1 * d0 + e0 * d1 + e3 * d2 - e2 * d3,
+                         -e2 * d0 - e3 * d1 + e0 * d2 + e1 * d3,
+                         -e3 * d0 + e2 * d1 - e1 * d2 + e0 * d3], -1)
+
+
 def skew(u: np.ndarray) -> np.ndarray:
     """Skew matrices (..., 3, 3) with skew(u) v = u x v."""
     z = np.zeros(u.shape[:-1])

@@ -53,13 +53,7 @@ class ContactForces:
     wheel_torque: np.ndarray
     link_R: np.ndarray
 
-    @property
-    def points(self) -> np.ndarray:
-        """Application points (6, n_links, 3) m: per kind, the point on the resultant's line
-        nearest the CoM (r x F = M with r perpendicular to F); NaN where a kind is absent."""
-        f2 = np.sum(self.per_kind**2, -1, keepdims=True)
-        arm = _cross(self.per_kind, self.moments) / np.maximum(f2, 1e-30)
-        return np.where(f2 > 0, self.link_R[None] + arm, np.nan)
+
 
 
 class ContactModel:
@@ -281,6 +275,14 @@ class ContactModel:
         np.add.at(moment, (k, si, li), _cross(r_l, f))
         np.add.at(wf, (si, wj), -f)
         np.add.at(wt, (si, wj), -_cross(r_w, f))
+
+
+def application_points(F: np.ndarray, M: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Points (..., 3) m where the forces F (..., 3) N with moments M (..., 3) N m about the
+    centres of mass R (broadcasting) act: the point on each resultant's line nearest the
+    centre of mass (r x F = M with r perpendicular to F); NaN where F = 0."""
+    f2 = np.sum(F**2, -1, keepdims=True)
+    return np.where(f2 > 0, R + _cross(F, M) / np.maximum(f2, 1e-30), np.nan)
 
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -14,8 +14,8 @@ import math
 import numpy as np
 
 from trackchain.io.schema import RunInfo, RunRecord, build, datasets
-from trackchain.kinematics import G_bar, rotation_from_ep
-from trackchain.model.contact import ContactForces
+from trackchain.kinematics import omega_body, rotation_from_ep
+from trackchain.model.contact import ContactForces, application_points
 from trackchain.model.coupling import Runner
 from trackchain.topology import CONTACT_KINDS, SIDES
 
@@ -42,6 +42,9 @@ class Recorder:
         # the recorded links among the recorded bodies, for their frames
         self.link_rows = np.array([self.bodies.index(b) for b in self.links], int)
         self.joint_objs = [runner.veh.joint_object(j) for j in self.joint_ids]
+        sd = runner.mbs.systemData  # the joints' multipliers among all algebraic coordinates
+        self.ae_index = np.array([i for o in self.joint_objs for i in sd.GetObjectLTGAE(o)],
+                                 int)
         self.joint_data = self._joint_data()
         self.t: list[float] = []
         self.records: list[dict[str, np.ndarray]] = []
@@ -66,34 +69,29 @@ class Recorder:
         return {k: np.array(v) if v else np.zeros(shapes[k], int if "body" in k else float)
                 for k, v in out.items()}
 
-    def record(self, t: float, cf: ContactForces, peak: np.ndarray) -> None:
+    def record(self, t: float, cf: ContactForces, peak: np.ndarray | None) -> None:
         """Record the current state, labelled ``t`` (the time of that state, s), with the
         contact forces ``cf`` that acted over the step ending at it and the interval's
-        peaks ``peak`` (kinds, all links) N."""
+        peaks ``peak`` (kinds, all links) N (None: the step's own force magnitudes).
+
+        Only raw arrays are kept here (this runs at every step for the analysed links); the
+        derived datasets are computed for all records at once by :meth:`to_record`."""
         import exudyn as exu
 
         r = self.r
-        mbs, sd = r.mbs, r.mbs.systemData
+        mbs, out = r.mbs, exu.OutputVariableType
         q, qt, qtt = (a[self.rows] for a in r.current_coordinates())
-        ep, ept = q[:, 3:], qt[:, 3:]
-        Gb = G_bar(ep / np.linalg.norm(ep, axis=1)[:, None])
-        A = rotation_from_ep(ep[self.link_rows])  # normalises
-        lam = sd.GetAECoordinates(exu.ConfigurationType.Current)
-        out = exu.OutputVariableType
         angle = []
         for side in SIDES:
             rot = mbs.GetNodeOutput(r.veh.nodes[r.topology.sprocket(side)], out.RotationMatrix)
             angle.append(math.atan2(rot[3], rot[0]))
         cols = self.link_cols
         per_kind = cf.per_kind[:, cols]
+        lam = mbs.systemData.GetAECoordinates(exu.ConfigurationType.Current)
         self.t.append(t)
         self.records.append({
-            "bodies/position": q[:, :3], "bodies/euler_parameters": ep,
-            "bodies/velocity": qt[:, :3], "bodies/acceleration": qtt[:, :3],
-            "bodies/angular_velocity_body": np.einsum("nij,nj->ni", Gb, ept),
-            "bodies/angular_acceleration_body": np.einsum("nij,nj->ni", Gb, qtt[:, 3:]),
-            "joints/multipliers": np.array([lam[sd.GetObjectLTGAE(o)]
-                                            for o in self.joint_objs]).reshape(-1, 5),
+            "q": q, "qt": qt, "qtt": qtt,
+            "joints/multipliers": np.asarray(lam)[self.ae_index].reshape(-1, 5),
             "joints/force_local": np.array([mbs.GetObjectOutput(o, out.ForceLocal)
                                             for o in self.joint_objs]).reshape(-1, 3),
             "joints/torque_local": np.array([mbs.GetObjectOutput(o, out.TorqueLocal)
@@ -101,27 +99,51 @@ class Recorder:
             "cut/force": np.array([[mbs.GetObjectOutput(o, out.Force)
                                     for o in r.veh.cut_joints[s]] for s in SIDES]),
             "contact/force_global": per_kind,
-            "contact/force_link": np.einsum("lji,klj->kli", A, per_kind),
             "contact/moment_global": cf.moments[:, cols],
-            "contact/point_global": cf.points[:, cols],
-            "contact/force_peak": peak[:, cols],
+            "link_R": cf.link_R[cols],  # the centres of mass the moments are taken about
+            "contact/force_peak": None if peak is None else peak[:, cols],
             "sprocket/angle": np.array(angle),
         })
 
+    def _stacked(self, name: str, shape: tuple) -> np.ndarray:
+        """The records' arrays ``name`` stacked (n, ...), or an empty (0, *shape)."""
+        if not self.records:
+            return np.zeros((0,) + shape)
+        return np.stack([row[name] for row in self.records])
+
     def to_record(self, info: RunInfo) -> RunRecord:
         """The records so far as a :class:`RunRecord` (without records: arrays of length 0)."""
-        sizes = {"B": len(self.bodies), "J": len(self.joint_ids), "K": len(CONTACT_KINDS),
-                 "L": len(self.links)}
-        static = {"bodies/number": np.array(self.bodies, int),
-                  "joints/number": np.array(self.joint_ids, int),
-                  **{f"joints/{k}": v for k, v in self.joint_data.items()},
-                  "contact/kinds": np.array(CONTACT_KINDS),
-                  "contact/link_number": np.array(self.links, int)}
-        arrays = {"time": np.array(self.t, float)}
+        nb, nj, nl, nk = len(self.bodies), len(self.joint_ids), len(self.links), len(
+            CONTACT_KINDS)
+        q, qt, qtt = (self._stacked(k, (nb, 7)) for k in ("q", "qt", "qtt"))
+        ep = q[..., 3:]
+        F = self._stacked("contact/force_global", (nk, nl, 3))
+        M = self._stacked("contact/moment_global", (nk, nl, 3))
+        link_R = self._stacked("link_R", (nl, 3))
+        A = rotation_from_ep(ep[:, self.link_rows])  # (n, nl, 3, 3), normalises
+        if self.records and self.records[0]["contact/force_peak"] is not None:
+            peak = self._stacked("contact/force_peak", (nk, nl))
+        else:  # every step: the step's own magnitudes
+            peak = np.linalg.norm(F, axis=-1)
+        arrays = {
+            "time": np.array(self.t, float),
+            "bodies/number": np.array(self.bodies, int),
+            "bodies/position": q[..., :3], "bodies/euler_parameters": ep,
+            "bodies/velocity": qt[..., :3], "bodies/acceleration": qtt[..., :3],
+            "bodies/angular_velocity_body": omega_body(ep, qt[..., 3:]),
+            "bodies/angular_acceleration_body": omega_body(ep, qtt[..., 3:]),
+            "joints/number": np.array(self.joint_ids, int),
+            **{f"joints/{k}": v for k, v in self.joint_data.items()},
+            "contact/kinds": np.array(CONTACT_KINDS),
+            "contact/link_number": np.array(self.links, int),
+            "contact/force_global": F, "contact/moment_global": M,
+            "contact/force_link": np.einsum("tlji,tklj->tkli", A, F),
+            "contact/point_global": application_points(F, M, link_R[:, None]),
+            "contact/force_peak": peak,
+        }
+        sizes = {"B": nb, "J": nj, "K": nk, "L": nl}
         for name, spec in datasets(RunRecord):
-            if name in static:
-                arrays[name] = static[name]
-            elif name != "time":
-                arrays[name] = (np.stack([row[name] for row in self.records]) if self.records
-                                else np.zeros([0] + [sizes.get(d, d) for d in spec.shape[1:]]))
+            if name not in arrays:
+                arrays[name] = self._stacked(name, tuple(sizes.get(d, d)
+                                                         for d in spec.shape[1:]))
         return build(RunRecord, arrays, info)

@@ -97,8 +97,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
             r.peak[:] = 0.0
         t1 = time.perf_counter()
         if every is not None:
-            f = r.applied.per_kind
-            every.record(k * h, r.applied, np.sqrt(np.sum(f * f, -1)))
+            every.record(k * h, r.applied, None)
         r.timing["record"] += t1 - t0
         r.timing["every_step"] += time.perf_counter() - t1
 
