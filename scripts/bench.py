@@ -80,13 +80,18 @@ def bench_vehicle(t_end: float, halving_t_end: float) -> dict:
            "contact_and_coupling_share": round((res.contact_s + res.coupling_s) / res.wall_s,
                                                3),
            "final_chassis_velocity_mps": s["final_chassis_velocity_mps"]}
-    from trackchain.postproc.pipeline import postprocess_link, summary
+    from trackchain.params import with_changes
+    from trackchain.postproc.pipeline import every_link_named_peaks
 
     halving = {}
+    every_link = with_changes(params, simulation__record_links="all")
     for dt in (params.simulation.dt, params.simulation.dt / 2):
-        rec = run(params, t_end=halving_t_end, dt=dt, progress=False).record
-        # link 50's named elements, its modal equations driven by every step's loads
-        elements = summary(postprocess_link(rec, params.track.reference_link))["elements"]
+        rec = run(every_link, t_end=halving_t_end, dt=dt, progress=False).record
+        # the named elements' peak stresses of every link, each link's modal equations driven
+        # by its every-step loads: link 50's, and the median over the links (the impacts
+        # are chaotic: they converge in distribution, not link by link)
+        named = every_link_named_peaks(rec.every_step)
+        i50 = rec.every_step.link_index(params.track.reference_link)
         ch = rec.body_row(2)
         l50 = rec.body_row(params.track.reference_link)
         t = rec.time
@@ -102,9 +107,10 @@ def bench_vehicle(t_end: float, halving_t_end: float) -> dict:
             "median_link_peak_contact_force_N": {
                 k: float(np.median(peaks[j][peaks[j] > 0])) if (peaks[j] > 0).any() else 0.0
                 for j, k in enumerate(rec.kinds)},
-            "link50_peak_stress_Pa": {name: {"dynamic": e["peak_dynamic_Pa"],
-                                             "static": e["peak_static_Pa"]}
-                                      for name, e in elements.items()},
+            "link50_peak_stress_Pa": {name: {k: float(v[i50]) for k, v in e.items()}
+                                      for name, e in named.items()},
+            "median_link_peak_stress_Pa": {name: {k: float(np.median(v)) for k, v in e.items()}
+                                           for name, e in named.items()},
         }
     a, b = list(halving.values())
     diff = np.abs(np.array(a["link50_position_m"]) - np.array(b["link50_position_m"])).max()
@@ -112,10 +118,11 @@ def bench_vehicle(t_end: float, halving_t_end: float) -> dict:
                            "link50_max_difference_m": float(diff),
                            "acceleration_difference_mps2": abs(
                                a["chassis_acceleration_mps2"] - b["chassis_acceleration_mps2"]),
-                           "link50_peak_stress_change": {
-                               name: {kind: b["link50_peak_stress_Pa"][name][kind] / v - 1
-                                      for kind, v in e.items()}
-                               for name, e in a["link50_peak_stress_Pa"].items()}}
+                           **{f"{key.replace('_Pa', '')}_change": {
+                               name: {kind: b[key][name][kind] / v - 1 for kind, v in e.items()}
+                               for name, e in a[key].items()}
+                              for key in ("link50_peak_stress_Pa",
+                                          "median_link_peak_stress_Pa")}}
     return out
 
 

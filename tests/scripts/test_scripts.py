@@ -61,9 +61,10 @@ def test_bench_vehicle_small(tmp_path):
     assert v["completed"] and v["wall_s"] > 0 and 0 < v["contact_share"] < 1
     assert len(v["step_halving"]["runs"]) == 2
     assert 0 < v["record_every_step_share"] < 1
-    change = v["step_halving"]["link50_peak_stress_change"]
-    assert set(change) == {"element_865_pin_region", "element_834_shoe_plate",
-                           "element_1354_max_shear"}
+    for key in ("link50_peak_stress_change", "median_link_peak_stress_change"):
+        assert set(v["step_halving"][key]) == {"element_865_pin_region",
+                                               "element_834_shoe_plate",
+                                               "element_1354_max_shear"}
 
 
 def test_bench_postproc_small(tmp_path):

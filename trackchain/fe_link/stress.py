@@ -54,3 +54,9 @@ def max_shear(s: np.ndarray) -> np.ndarray:
     """Maximum shear stress (sigma1 - sigma3) / 2 (...,), Pa."""
     p = principal_stresses(s)
     return 0.5 * (p[..., 0] - p[..., 2])
+
+
+def paper_measure(pick: str):
+    """The stress measure the paper plots for a named element (a pick of the mesh): maximum
+    shear for the shear pick (its element 1354), von Mises for the others."""
+    return max_shear if "shear" in pick else von_mises

@@ -20,7 +20,7 @@ from trackchain.fe_link.link import (
     link_stress_modes,
     modal_damping_ratios,
 )
-from trackchain.fe_link.stress import max_shear, von_mises
+from trackchain.fe_link.stress import paper_measure, von_mises
 from trackchain.io import schema as s
 from trackchain.io.schema import RunRecord
 from trackchain.kinematics import rotation_from_ep
@@ -216,6 +216,28 @@ def _peak_von_mises(P: np.ndarray, sm: np.ndarray, chunk: int = 256) -> np.ndarr
     return peak
 
 
+def every_link_named_peaks(rec: RunRecord, n_modes: int = 10, mesh: str = "paper") -> dict:
+    """Peak dynamic and static stress (the paper's measure) of the named elements of every
+    link of ``rec`` (e.g. its every-step records of many links), the modal equations driven
+    by ``rec``'s loads: {pick: {"dynamic": (L,), "static": (L,)}} Pa, links in
+    ``rec.contact.link_number`` order."""
+    params = rec.params
+    fe = build_link(params.link, mesh)
+    modes = link_modes(fe, n_modes)
+    ml = ModalLink.from_fe(fe, modes)
+    _, P_dyn, P_sta = all_links_modal(rec, ml, link_reactions(rec), fe.props.center_of_mass,
+                                      params.link.geometry.pitch, modes.omega,
+                                      modal_damping_ratios(n_modes))
+    sm = link_stress_modes(fe, modes)
+    out = {}
+    for name, e in fe.mesh.picks.items():
+        if name.startswith("element_"):
+            measure = paper_measure(name)
+            out[name] = {kind: measure(np.einsum("tlk,ki->tli", P, sm[:, e])).max(0)
+                         for kind, P in (("dynamic", P_dyn), ("static", P_sta))}
+    return out
+
+
 def summary(post: LinkPost) -> dict:
     """postproc_summary.json: peaks of the named elements, ratios, residuals, force shares."""
     out = {"link": post.link, "forcing": post.forcing,
@@ -226,7 +248,7 @@ def summary(post: LinkPost) -> dict:
            "newton_euler_moment_residual_Nm": post.ne_moment_residual,
            "peak_joint_force_N": post.peak_joint_force, "elements": {}}
     for j, name in enumerate(post.picks):
-        measure = max_shear if "shear" in name else von_mises  # the paper's measure
+        measure = paper_measure(name)
         dyn = float(measure(post.stress_dynamic[:, j]).max())
         sta = float(measure(post.stress_static[:, j]).max())
         vm_d = float(von_mises(post.stress_dynamic[:, j]).max())

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from trackchain.fe_link.stress import max_shear, von_mises  # noqa: E402
+from trackchain.fe_link.stress import paper_measure  # noqa: E402
 from trackchain.visuals.link import draw_element_field  # noqa: E402
 from trackchain.visuals.vehicle import _plot, _save, _tick  # noqa: E402
 
@@ -49,7 +49,7 @@ def postproc_figures(pp, out_dir: str | Path, mesh=None, bar=None,
     ]
     for fig, j in (("fig27", 0), ("fig28", 1), ("fig29", 2)):
         name = names[j]
-        measure = max_shear if "shear" in name else von_mises
+        measure = paper_measure(name)
         label = "maximum shear" if "shear" in name else "von Mises"
         figures.append((f"{fig}_{name}.png", [measure(pp.picks.stress_dynamic[:, j]) / 1e6,
                                               measure(pp.picks.stress_static[:, j]) / 1e6],
