@@ -13,6 +13,9 @@ and the body nodes. New nodes are shared between neighbours through the *topolog
 the parent entity (the sorted node indices of the edge or face), never through coordinates.
 Children are numbered parent-major: child ``8 * e + c`` of parent ``e``, with
 ``c = a + 2 b + 4 d`` for the octant (a, b, d) in {0, 1}^3 along the parent's xi, eta, zeta.
+
+:func:`prolongation` is the exact interpolation from a mesh to its subdivision; the
+h-convergence study of the link lives in :mod:`trackchain.fe_link.convergence`.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from __future__ import annotations
 from itertools import product
 
 import numpy as np
+import scipy.sparse as sp
 
 from trackchain.fe_link.hex8 import NODES_XI
 from trackchain.fe_link.mesh import Mesh
@@ -50,14 +54,15 @@ def _lattice() -> tuple[list[list[int]], np.ndarray]:
 _CORNERS, _CHILDREN = _lattice()
 
 
-def _refine_once(mesh: Mesh, point_sets: tuple[str, ...]) -> Mesh:
+def _split(mesh: Mesh) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Global node (ne, 27) of each lattice point of each parent, and the parent-node keys
+    (n_new, m) of the new nodes, per kind (edges m = 2, faces 4, bodies 8), in numbering
+    order (new node ``n_nodes + i`` is row i of the keys concatenated kind after kind)."""
     hexes = np.asarray(mesh.hexes)
-    nodes = np.asarray(mesh.nodes, dtype=float)
-    ne, n0 = len(hexes), len(nodes)
-    gid = np.empty((ne, 27), dtype=np.int64)  # global node of each lattice point
-    new_nodes = [nodes]
-    new_keys = []  # (n_new, m) parent node indices of each new node's entity, per kind
-    offset = n0
+    ne = len(hexes)
+    gid = np.empty((ne, 27), dtype=np.int64)
+    keys_out = []
+    offset = mesh.n_nodes
     for m in (1, 2, 4, 8):
         pts = [p for p in range(27) if len(_CORNERS[p]) == m]
         if m == 1:
@@ -65,18 +70,27 @@ def _refine_once(mesh: Mesh, point_sets: tuple[str, ...]) -> Mesh:
             continue
         keys = np.sort(hexes[:, np.array([_CORNERS[p] for p in pts])], axis=2)  # (ne, np, m)
         flat = keys.reshape(-1, m)
-        if m == 8:  # one body per element: no sharing
+        if m == 8:  # one body per element: nothing to share
             uniq, inv = flat, np.arange(len(flat))
-        else:
+        else:  # shared by the neighbours through the sorted parent nodes, not coordinates
             uniq, inv = np.unique(flat, axis=0, return_inverse=True)
         gid[:, pts] = offset + inv.reshape(ne, len(pts))
-        new_nodes.append(nodes[uniq].mean(axis=1))
-        new_keys.append(uniq)
+        keys_out.append(uniq)
         offset += len(uniq)
+    return gid, keys_out
+
+
+def _refine_once(mesh: Mesh, point_sets: tuple[str, ...],
+                 pick_points: dict[str, np.ndarray] | None = None) -> Mesh:
+    nodes = np.asarray(mesh.nodes, dtype=float)
+    hexes = np.asarray(mesh.hexes)
+    ne, n0 = len(hexes), len(nodes)
+    gid, new_keys = _split(mesh)
     children = gid[:, _CHILDREN].reshape(8 * ne, 8)
-    all_nodes = np.concatenate(new_nodes)
+    all_nodes = np.concatenate([nodes] + [nodes[k].mean(axis=1) for k in new_keys])
 
     sets = {}
+    starts = n0 + np.cumsum([0] + [len(k) for k in new_keys[:-1]])
     for name, members in mesh.node_sets.items():
         members = np.asarray(members)
         if name in point_sets:
@@ -84,25 +98,47 @@ def _refine_once(mesh: Mesh, point_sets: tuple[str, ...]) -> Mesh:
             continue
         mask = np.zeros(n0, dtype=bool)
         mask[members] = True
-        added = [np.nonzero(mask[k].all(axis=1))[0] for k in new_keys]
-        starts = n0 + np.cumsum([0] + [len(k) for k in new_keys[:-1]])
-        sets[name] = np.sort(np.concatenate([members] + [s + a for s, a in zip(starts, added)]))
+        added = [s + np.nonzero(mask[k].all(axis=1))[0] for s, k in zip(starts, new_keys)]
+        sets[name] = np.sort(np.concatenate([members] + added))
 
     picks = {}
-    if any(name.startswith("element_") for name in mesh.picks):
-        centre = nodes[hexes].mean(axis=1)  # (ne, 3): the body node of each parent
-        child_c = all_nodes[children].mean(axis=1).reshape(ne, 8, 3)
     for name, idx in mesh.picks.items():
         if name.startswith("element_"):
-            d = np.linalg.norm(child_c[idx] - centre[idx], axis=1)
-            # nearest child centroid to the parent's centre; ties (regular elements, all
-            # eight equidistant) go to the lowest child number, deterministically
-            c = int(np.nonzero(d <= d.min() * (1 + 1e-9) + 1e-300)[0][0])
+            target = mesh.nodes[hexes[idx]].mean(axis=0) if pick_points is None else \
+                pick_points[name]
+            child_c = all_nodes[children[8 * idx:8 * idx + 8]].mean(axis=1)
+            d = np.linalg.norm(child_c - target, axis=1)
+            # nearest child centroid; ties (a regular parent about its own centre: all eight
+            # equidistant) go to the lowest child number, deterministically
+            c = int(np.nonzero(d <= d.min() * (1 + 1e-9))[0][0])
             picks[name] = 8 * int(idx) + c
         else:
             picks[name] = int(idx)
     region = np.repeat(np.asarray(mesh.region), 8)
     return Mesh(all_nodes, children, region, sets, picks)
+
+
+def prolongation(mesh: Mesh) -> sp.csr_matrix:
+    """Node interpolation P (n_fine, n_nodes) from ``mesh`` onto ``subdivide(mesh, 1)``.
+
+    The trilinear field of ``mesh`` with nodal values u takes the values P @ u at the refined
+    mesh's nodes (weights 1 for the kept nodes, 1/2, 1/4, 1/8 for edge, face and body nodes),
+    so it is exact: the coarse displacement space is contained in the fine one.
+    """
+    n0 = mesh.n_nodes
+    _, keys = _split(mesh)
+    rows = [np.arange(n0)]
+    cols = [np.arange(n0)]
+    vals = [np.ones(n0)]
+    start = n0
+    for k in keys:
+        m = k.shape[1]
+        rows.append(np.repeat(np.arange(start, start + len(k)), m))
+        cols.append(k.ravel())
+        vals.append(np.full(k.size, 1.0 / m))
+        start += len(k)
+    return sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                         shape=(start, n0))
 
 
 def subdivide(mesh: Mesh, levels: int = 1, point_sets: tuple[str, ...] = POINT_SETS) -> Mesh:
@@ -118,18 +154,18 @@ def subdivide(mesh: Mesh, levels: int = 1, point_sets: tuple[str, ...] = POINT_S
     points such as ``ground_points``) stay the same original nodes, in their original order.
 
     Picks: a node pick keeps its node (original nodes keep their indices). An element pick
-    moves to the child of the picked parent whose centroid is nearest to the parent's centroid
-    (all eight children touch it; among equidistant ones the lowest child number), so over
-    several levels the pick stays at an element adjacent to the original element's centre.
+    (the paper's element-centre stress) moves, level by level, to the child of the picked
+    element whose centroid is nearest the *original* element's centroid. All eight children
+    touch that point (it is the parent's body node); among equidistant ones (a regular
+    parent) the lowest child number is taken, and on later levels the child at that corner.
+    So the refined pick is one of the 8 elements around the original element's centre, and
+    the original centroid is one of its nodes.
     """
     if not (isinstance(levels, (int, np.integer)) and not isinstance(levels, bool)
             and levels >= 0):
         raise ValueError(f"levels = {levels!r}: must be an integer >= 0")
+    points = {name: mesh.nodes[mesh.hexes[idx]].mean(axis=0)
+              for name, idx in mesh.picks.items() if name.startswith("element_")}
     for _ in range(levels):
-        mesh = _refine_once(mesh, point_sets)
+        mesh = _refine_once(mesh, point_sets, points)
     return mesh
-
-
-def element_size_ratio(levels: int) -> float:
-    """h / h_0 of a mesh subdivided ``levels`` times."""
-    return 0.5 ** levels
