@@ -53,6 +53,8 @@ def test_newton_euler_balance_from_the_every_step_records_alone(rec):
 
 
 def test_duhamel_of_every_step_forcing_matches_an_ode_solution(rec):
+    """The every-step loads acted unchanged over each step (the simulation holds them): the
+    ODE is integrated step by step with the load of the step's end sample held."""
     post = postprocess_link(rec, 50, 4)
     assert post.forcing == "every_step"
     t = post.time
@@ -61,19 +63,26 @@ def test_duhamel_of_every_step_forcing_matches_an_ode_solution(rec):
     w = 2 * np.pi * post.frequencies_hz
     z = post.damping
     assert np.abs(Q).max() > 0
+    y = np.zeros(2 * len(w))
+    ode = [y[: len(w)]]
+    for i in range(1, len(t)):
+        def rhs(time, y, q=Q[i]):
+            p, v = y[: len(w)], y[len(w):]
+            return np.concatenate([v, q - 2 * z * w * v - w**2 * p])
 
-    def rhs(time, y):
-        q = np.array([np.interp(time, t, Q[:, k]) for k in range(len(w))])
-        p, v = y[: len(w)], y[len(w):]
-        return np.concatenate([v, q - 2 * z * w * v - w**2 * p])
-
-    sol = solve_ivp(rhs, (t[0], t[-1]), np.zeros(2 * len(w)), method="DOP853", t_eval=t,
-                    rtol=1e-11, atol=1e-22, max_step=(t[1] - t[0]) / 4)
-    ode = sol.y[: len(w)].T
+        y = solve_ivp(rhs, (t[i - 1], t[i]), y, method="DOP853", rtol=1e-12,
+                      atol=1e-22).y[:, -1]
+        ode.append(y[: len(w)])
+    ode = np.array(ode)
     peak = np.abs(ode).max(axis=0)
     err = np.abs(post.P_dynamic - ode).max(axis=0)
     print("Duhamel vs ODE, relative to the peak:", err / peak)
     assert np.all(err < 1e-6 * peak)
+    # a load taken as linear between the step samples would lag it by half a step
+    from trackchain.postproc.modal_response import duhamel_recursive
+
+    lagged, _ = duhamel_recursive(t[1] - t[0], Q, w, z, load="linear")
+    assert np.abs(lagged - ode).max(axis=0)[1] > 1e-3 * peak[1]
 
 
 def test_forcing_of_a_link_not_recorded_every_step_is_refused(rec):

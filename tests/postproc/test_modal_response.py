@@ -84,3 +84,22 @@ def test_bad_input():
         duhamel_recursive(1e-4, np.zeros(5), W, 1.0)
     with pytest.raises(ValueError, match="omega"):
         duhamel_recursive(1e-4, np.zeros(5), 0.0, 0.01)
+
+
+def test_held_load_is_exact_for_loads_constant_over_each_interval():
+    """Reference: the closed-form step response. With ``load="held"`` sample i + 1 acts over
+    (t_i, t_{i+1}]: a step applied from the first interval on (Q_0 is never used), and a
+    load switched on at sample k acts from t_{k-1}."""
+    t = _grid()
+    Q = np.full(len(t), 3.0e4)
+    Q[0] = -7.0  # never acts
+    P, _ = duhamel_recursive(t[1] - t[0], Q, W, Z, load="held")
+    ref = step_response(t, W, Z, 3.0e4)
+    np.testing.assert_allclose(P, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
+    k = 37
+    Q2 = np.where(np.arange(len(t)) >= k, 3.0e4, 0.0)
+    P2, _ = duhamel_recursive(t[1] - t[0], Q2, W, Z, load="held")
+    ref2 = np.where(t >= t[k - 1], step_response(t - t[k - 1], W, Z, 3.0e4), 0.0)
+    np.testing.assert_allclose(P2, ref2, rtol=0, atol=1e-12 * np.abs(ref2).max())
+    with pytest.raises(ValueError, match="load = 'cubic'"):
+        duhamel_recursive(t[1] - t[0], Q, W, Z, load="cubic")

@@ -63,15 +63,20 @@ def _simpson(g: np.ndarray, h: float) -> np.ndarray:
     return head + tail
 
 
-def duhamel_recursive(dt: float, Q: np.ndarray, omega, zeta, P0=0.0, Pd0=0.0
-                      ) -> tuple[np.ndarray, np.ndarray]:
-    """Exact response to a load linear between samples dt apart (Nigam-Jennings).
+def duhamel_recursive(dt: float, Q: np.ndarray, omega, zeta, P0=0.0, Pd0=0.0,
+                      load: str = "linear") -> tuple[np.ndarray, np.ndarray]:
+    """Exact response to a load given at samples dt apart (Nigam-Jennings).
 
-    Returns P and P' (n_t, ...). The recurrence
-    [P, P']_{i+1} = A [P, P']_i + b_i Q_i + b_{i+1} Q_{i+1} is the exact solution over each
-    interval (Nigam & Jennings 1969; the coefficients derived here from the particular
-    solution of a linear load).
+    ``load``: ``linear`` between samples (samples of a varying load, the output-step
+    records), or ``held``: sample i + 1 acted unchanged over the interval (t_i, t_{i+1}]
+    (the simulation's every-step loads, each held over its step). Returns P and P' (n_t, ...).
+    The recurrence [P, P']_{i+1} = A [P, P']_i + b_i Q_i + b_{i+1} Q_{i+1} is the exact
+    solution over each interval (Nigam & Jennings 1969; the coefficients derived here from
+    the particular solution of a linear load; a held load is the linear one with
+    Q_i = Q_{i+1}).
     """
+    if load not in ("linear", "held"):
+        raise ValueError(f"load = {load!r}: must be linear or held")
     omega, zeta = _check(dt, Q, omega, zeta)
     w, z = omega, zeta
     wd = w * np.sqrt(1 - z**2)
@@ -95,6 +100,8 @@ def duhamel_recursive(dt: float, Q: np.ndarray, omega, zeta, P0=0.0, Pd0=0.0
 
     b11, b21 = load_terms(1.0, -1.0 / dt)
     b12, b22 = load_terms(0.0, 1.0 / dt)
+    if load == "held":  # Q_{i+1} over the whole interval: its weight is both coefficients'
+        b11, b12, b21, b22 = 0.0 * b11, b11 + b12, 0.0 * b21, b21 + b22
     P = np.empty(Q.shape)
     V = np.empty(Q.shape)
     P[0] = P0

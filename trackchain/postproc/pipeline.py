@@ -107,7 +107,7 @@ def all_links_modal(rec: RunRecord, ml: ModalLink, rx, com, pitch, omega, zeta
         for k, v in g.items():
             groups[k][:, li] = v
     total = sum(groups.values())
-    P_dyn, _ = duhamel_recursive(dt, total, omega, zeta)
+    P_dyn, _ = duhamel_recursive(dt, total, omega, zeta, load=load_kind(rec))
     P_sta = sum(groups[g] for g in STATIC_ORIGINS) / omega**2
     return groups, P_dyn, P_sta
 
@@ -128,6 +128,14 @@ def static_snapshots(rec: RunRecord, fe: LinkFE, li: int, A: np.ndarray) -> dict
 
 
 FORCINGS = ("every_step", "records")  # the loads that drive the modal equations
+
+
+def load_kind(rec: RunRecord) -> str:
+    """How a record's loads vary between its samples, for the Duhamel recurrence: ``held``
+    when it holds every step (each step's load acted unchanged over it, as the simulation
+    applies it), ``linear`` for samples of a varying load (the output-step records)."""
+    spacing = rec.time[1] - rec.time[0]
+    return "held" if abs(spacing - rec.info.dt) <= 1e-9 * rec.info.dt else "linear"
 
 
 def forcing_record(rec: RunRecord, link: int, forcing: str = "auto") -> tuple[RunRecord, str]:
@@ -174,7 +182,7 @@ def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: st
     groups, singles, A = link_modal_forces(src, ml, rx, li, com, pitch)
     w = modes.omega
     total = sum(groups.values())
-    P_dyn, _ = duhamel_recursive(float(t[1] - t[0]), total, w, zeta)
+    P_dyn, _ = duhamel_recursive(float(t[1] - t[0]), total, w, zeta, load=load_kind(src))
     P_sta = sum(groups[g] for g in STATIC_ORIGINS) / w**2
     stage("stresses")
     sm = link_stress_modes(fe, modes)  # (K, ne, 6)
