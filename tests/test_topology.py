@@ -63,3 +63,23 @@ def test_reference_link_must_be_on_the_right_chain():
     with pytest.raises(ParameterError, match=r"track.reference_link = 70: must be a right-chain "
                        r"link number in \[23, 64\]"):
         with_changes(load_params(), track__reference_link=70)
+
+
+def test_links_text():
+    """LINKS: numbers and ranges, 'all', '' (none); refused with the parameter's name."""
+    assert PAPER.parse_links("49-51") == [49, 50, 51]
+    assert PAPER.parse_links(" 60, 45-47,46 ") == [45, 46, 47, 60]
+    assert PAPER.parse_links("all") == list(range(23, 107))
+    assert PAPER.parse_links("") == []
+    for bad, match in (("22", r"'22' must be link numbers in \[23, 106\]"),
+                       ("51-49", "ascending"), ("5O", "is not a link number"),
+                       ("45-", "is not a link number")):
+        with pytest.raises(ParameterError, match=rf"record_links = '{bad}': .*{match}"):
+            PAPER.parse_links(bad, "record_links")
+
+
+def test_chain_neighbours_and_recorded_joints_stop_at_the_cut():
+    assert PAPER.chain_neighbours([50]) == [49, 50, 51]
+    assert PAPER.chain_neighbours([23, 64]) == [23, 24, 63, 64]  # not across the cut
+    assert PAPER.recorded_joints([23, 64]) == [23, 63]  # the cut joint is not a joint
+    assert PAPER.recorded_joints([49, 50, 51]) == [48, 49, 50, 51]

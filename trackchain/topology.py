@@ -159,6 +159,11 @@ class Topology:
             out.update(chain[max(i - 1, 0): i + 2])
         return sorted(out)
 
+    def recorded_joints(self, links: list[int]) -> list[int]:
+        """The link joints at the pins of ``links`` (joint order), recorded with them."""
+        return [j for j in self.joints if j in self.link_bodies and (j in links
+                                                                     or j + 1 in links)]
+
     def link_range(self) -> str:
         """The allowed link numbers as text, e.g. ``[23, 106]``."""
         return f"[{self.link_bodies[0]}, {self.link_bodies[-1]}]"

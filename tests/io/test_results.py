@@ -44,9 +44,10 @@ def test_round_trip_holds_every_dataset_and_attribute(tmp_path):
 
     made = run(load_params(), t_end=0.003, progress=False).record
     rec = read_results(write_results(tmp_path / "results.h5", made))
-    for path, x in flatten(made).items():
-        np.testing.assert_array_equal(flatten(rec)[path], x, err_msg=path)
-        assert flatten(rec)[path].dtype.kind == np.asarray(x).dtype.kind, path
+    for a, b in ((made, rec), (made.every_step, rec.every_step)):  # and the every-step group
+        for path, x in flatten(a).items():
+            np.testing.assert_array_equal(flatten(b)[path], x, err_msg=path)
+            assert flatten(b)[path].dtype.kind == np.asarray(x).dtype.kind, path
     for f in dataclasses.fields(made.info):
         np.testing.assert_array_equal(getattr(rec.info, f.name), getattr(made.info, f.name))
     with h5py.File(tmp_path / "results.h5") as f:
@@ -154,3 +155,25 @@ def test_a_dataset_of_the_wrong_type_is_refused(run_dir, tmp_path, capsys):
 def test_a_missing_file_is_bad_input(tmp_path, capsys):
     assert main(["figures", str(tmp_path), "--no-progress"]) == 2
     assert "no such results file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("damage, match", [
+    ("delete group", "missing group every_step"),
+    ("other body", "every_step/bodies/number does not match"),
+    ("other joint", "every_step/joints/number does not match"),
+    ("doubled time", "every_step/time is not every step"),
+])
+def test_a_bad_every_step_group_is_refused(run_dir, tmp_path, capsys, damage, match):
+    d, path = _copy(run_dir, tmp_path, "results.h5")
+    with h5py.File(path, "a") as f:
+        if damage == "delete group":
+            del f["every_step"]
+        else:
+            name = {"other body": "every_step/bodies/number",
+                    "other joint": "every_step/joints/number",
+                    "doubled time": "every_step/time"}[damage]
+            a = f[name][()]
+            a = 2 * a if damage == "doubled time" else np.where(a == a[0], a[0] - 1, a)
+            del f[name]
+            f[name] = a
+    _refused(path, match, capsys, ["postprocess", str(d), "--force", "--no-progress"])

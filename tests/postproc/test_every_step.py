@@ -91,3 +91,29 @@ def test_forcing_of_a_link_not_recorded_every_step_is_refused(rec):
     assert postprocess_link(rec, 30, 2).forcing == "records"
     with pytest.raises(ParameterError, match="link = 30: not recorded at every step"):
         postprocess_link(rec, 30, 2, forcing="every_step")
+
+
+def test_links_at_the_chain_ends_recorded_every_step(tmp_path, capsys):
+    """Links next to the cut joints (23, 64, 65, 106): their every-step records carry the cut
+    forces; their reactions equal the full records' and balance their Newton-Euler
+    equations. Also through the command line (--record-links)."""
+    from trackchain.cli import main
+    from trackchain.io.results import read_results
+
+    out = tmp_path / "run"
+    assert main(["simulate", "--t-end", "0.01", "--record-links", "23,64,65,106", "--out",
+                 str(out), "--no-progress"]) == 0
+    rec = read_results(out / "results.h5")
+    e = rec.every_step
+    assert list(e.contact.link_number) == [23, 64, 65, 106]
+    rx_e, rx = link_reactions(e), link_reactions(rec)
+    every = round(P.simulation.output_dt / P.simulation.dt)
+    for i, k in enumerate(e.contact.link_number):
+        li = rec.link_index(int(k))
+        np.testing.assert_array_equal(rx_e.rear_force[::every, i], rx.rear_force[:, li])
+        np.testing.assert_array_equal(rx_e.front_force[::every, i], rx.front_force[:, li])
+    r_f, _ = newton_euler_residual(e, rx_e)
+    assert np.abs(r_f[1:]).max() < 1e-6 * np.abs(rx_e.rear_force).max()
+    assert main(["postprocess", str(out), "--link", "64", "--modes", "2",
+                 "--no-progress"]) == 0
+    assert '"forcing": "every_step"' in (out / "postproc_summary.json").read_text()

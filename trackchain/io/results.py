@@ -182,13 +182,26 @@ def read_results(path: str | Path) -> RunRecord:
             raise FileFormatError(f"{path}: dataset {name} does not match the numbering of "
                                   "the file's parameters")
     every = None
-    if "every_step" in subs:
+    chosen = top.parse_links(info.params.simulation.record_links)
+    if bool(chosen) != ("every_step" in subs):
+        raise FileFormatError(f"{path}: {'missing' if chosen else 'unexpected'} group "
+                              f"every_step (simulation.record_links = "
+                              f"{info.params.simulation.record_links!r})")
+    if chosen:
         sub = subs["every_step"]
-        for name, expected in numbering:  # a subset, in the same order
-            got = list(sub[name])
-            if [x for x in expected if x in got] != got or len(set(got)) != len(got):
-                raise FileFormatError(f"{path}: dataset every_step/{name} is not a subset of "
-                                      "the file's numbering")
+        for name, expected in (("bodies/number", top.chain_neighbours(chosen)),
+                               ("joints/number", top.recorded_joints(chosen)),
+                               ("contact/link_number", chosen),
+                               ("contact/kinds", CONTACT_KINDS)):
+            if list(sub[name]) != list(expected):
+                raise FileFormatError(f"{path}: dataset every_step/{name} does not match "
+                                      "simulation.record_links and the numbering")
+        t, every_n = sub["time"], round(info.output_dt / info.dt)
+        steps = np.arange(len(t)) * info.dt
+        if (np.abs(t - steps).max(initial=0.0) > 1e-9 * max(steps[-1:].max(initial=1.0), 1.0)
+                or not np.array_equal(t[::every_n], arrays["time"])):
+            raise FileFormatError(f"{path}: dataset every_step/time is not every step "
+                                  f"({info.dt:g} s) of the records' times")
         every = build(RunRecord, sub, info)
     return dataclasses.replace(build(RunRecord, arrays, info), every_step=every)
 

@@ -33,8 +33,7 @@ class Recorder:
         else:
             self.links = sorted(links)
             self.bodies = top.chain_neighbours(self.links)
-            self.joint_ids = [j for j in top.joints if j in top.link_bodies and (
-                j in self.links or j + 1 in self.links)]
+            self.joint_ids = top.recorded_joints(self.links)
         row = {b: i for i, b in enumerate(top.moving_bodies)}
         self.rows = np.array([row[b] for b in self.bodies], int)
         lrow = {b: i for i, b in enumerate(top.link_bodies)}
