@@ -195,3 +195,20 @@ def test_to_toml_round_trips_any_valid_value():
         assert params_from_dict(data) == p
 
     check()
+
+
+def test_records_fall_on_steps_at_a_fixed_interval():
+    """output_dt a whole multiple of dt, t_end of both: refused with the nearest values;
+    --dt picks the record interval nearest to 1 ms that divides the run."""
+    from trackchain.jobs import checked_params
+
+    p = load_params()
+    with pytest.raises(ParameterError, match=r"simulation.t_end = 3.5: must be a whole "
+                       r"multiple of simulation.dt = 0.0003 \(nearest: 3.4998, 3.5001\)"):
+        checked_params(p, None, 3e-4)
+    with pytest.raises(ParameterError, match=r"simulation.output_dt = 0.001: must be a whole "
+                       r"multiple of simulation.dt = 0.0003"):
+        with_changes(p, simulation__dt=3e-4, simulation__t_end=3.6)
+    q = checked_params(p, None, 4e-4)
+    assert (q.simulation.dt, q.simulation.output_dt) == (4e-4, 8e-4)
+    assert checked_params(p, 3.6, 3e-4).simulation.output_dt == pytest.approx(9e-4)

@@ -23,8 +23,9 @@ def default_out(command: str) -> Path:
 def checked_params(params: Params, t_end: float | None, dt: float | None,
                    links: str = "rigid", record_links: str | None = None) -> Params:
     """Apply command-line overrides, validated before anything is built. With ``dt`` the
-    record interval becomes the whole multiple of it nearest to ``simulation.output_dt``; with
-    a ``t_end`` shorter than that interval, the interval becomes ``t_end``."""
+    record interval becomes the whole multiple of it nearest to ``simulation.output_dt`` that
+    divides t_end; with a ``t_end`` shorter than that interval, the interval becomes
+    ``t_end``."""
     if links != "rigid":
         raise ParameterError(f"links = {links!r}: must be 'rigid' (the FFRF link model is "
                              "not implemented yet)")
@@ -37,10 +38,17 @@ def checked_params(params: Params, t_end: float | None, dt: float | None,
         changes["simulation__dt"] = dt
     if t_end is not None or dt is not None:
         sim = params.simulation
-        h = dt or sim.dt
-        out_dt = h * max(1, round(sim.output_dt / h)) if dt else sim.output_dt
-        changes["simulation__output_dt"] = min(out_dt, t_end or sim.t_end)
+        h, end = dt or sim.dt, t_end or sim.t_end
+        out_dt = h * _nearest_divisor(round(end / h), sim.output_dt / h) if dt else sim.output_dt
+        changes["simulation__output_dt"] = min(out_dt, end)
     return with_changes(params, **changes) if changes else params
+
+
+def _nearest_divisor(n: int, target: float) -> int:
+    """The divisor of n (>= 1) nearest to ``target`` (the smaller one on a tie)."""
+    n = max(n, 1)
+    small = [d for d in range(1, int(n**0.5) + 1) if n % d == 0]
+    return min(small + [n // d for d in small], key=lambda d: (abs(d - target), d))
 
 
 def derived_files(run_dir: Path) -> list[Path]:

@@ -402,6 +402,7 @@ class Simulation:
         _in_range("simulation.t_end", self.t_end, 0.0, 1e4, open_lo=True)
         _in_range("simulation.dt", self.dt, 1e-6, 1e-2)
         _in_range("simulation.output_dt", self.output_dt, self.dt, max(self.t_end, self.dt))
+        _whole_multiple("simulation.t_end", self.t_end, "simulation.dt", self.dt)
         _whole_multiple("simulation.output_dt", self.output_dt, "simulation.dt", self.dt)
         _whole_multiple("simulation.t_end", self.t_end, "simulation.output_dt", self.output_dt)
         _in_range("simulation.spectral_radius", self.spectral_radius, 0.0, 1.0)

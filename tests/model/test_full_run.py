@@ -100,3 +100,27 @@ def test_side_stops_act_at_the_idler(full):
     fz = rec.contact.force_link[:, KINDS.index("side_stop"), lk, 2]
     t = rec.time
     assert np.abs(fz[(t > 2.4) & (t < 3.0)]).max() > 0
+
+
+def test_mode_1_at_the_engagement_comes_from_the_joints_out_of_plane_loads(full):
+    """docs/model.md section 11: at link 50's sprocket engagement its mode-1 (torsion) modal
+    force comes from the joints, not from the sprocket (zero by symmetry) nor any contact;
+    the joints' out-of-plane loads (the orientation multipliers) have grown from round-off
+    as the chains' mirror symmetry broke."""
+    from trackchain.postproc.pipeline import postprocess_link
+
+    rec, _, _ = full
+    post = postprocess_link(rec, 50, 3)
+    t = post.time
+    w = (t > 1.15) & (t < 1.45)
+    q = post.modal_forces
+    joints = np.abs(q["joints"][w, 0]).max()
+    assert np.abs(q["contact"][w, 0]).max() < 0.05 * joints
+    assert np.abs(q["contact_sprocket"][w, 0]).max() < 1e-9 * np.abs(
+        q["contact_sprocket"][w, 1]).max()
+    lam = rec.joints.multipliers[:, [rec.joint_index(k)
+                                     for k in rec.topology.link_joints("right")], 3:]
+    m = np.abs(lam).max(axis=(1, 2))
+    tt = rec.time
+    assert m[(tt > 0.4) & (tt < 0.5)].max() < 1e-2  # N m: the chains still symmetric
+    assert m[(tt > 1.0) & (tt < 1.5)].max() > 10.0

@@ -503,12 +503,16 @@ Datasets:
 `reference_link_peak_contact_force` (per kind: `force_N`, the largest over every step, and
 `time_s`, the end of its output interval).
 
-`postproc_summary.json`: `run_id` (of the results it came from), `link`,
-`frequencies_hz`, `damping_ratio`, the Newton-Euler residuals of every link
-(`newton_euler_force_residual_N`, `newton_euler_moment_residual_Nm`, against
-`peak_joint_force_N`), `elements` (per named element: the paper's measure, peak dynamic and
-static values and their ratio, and the peak von Mises stresses), `modal_force_share` (rms
-share of each force group), `all_links_peak_modal_ratio`, `peak_ratio_over_elements` and
-`static_snapshots` (per kind: `time_s`, `force_N`, `peak_von_mises_Pa`).
+`postproc_summary.json`: `run_id` (of the results it came from), `link`, `forcing`
+(`every_step` or `records`) and `forcing_dt_s` (the spacing of its samples),
+`frequencies_hz`, `damping_ratio`, the Newton-Euler residuals of the links of the forcing
+record (links 49-51 with every-step forcing, every link with the 1 ms records;
+`newton_euler_force_residual_N`, `newton_euler_moment_residual_Nm`, against
+`peak_joint_force_N` of the same links), `elements` (per named element: the paper's measure,
+peak dynamic and static values and their ratio, and the peak von Mises stresses),
+`elements_output_step_forcing` (the same with the link driven by the 1 ms records, with
+every-step forcing only), `modal_force_share` (rms share of each force group),
+`all_links_peak_modal_ratio`, `peak_ratio_over_elements` and `static_snapshots` (per kind:
+`time_s`, `force_N`, `peak_von_mises_Pa`).
 """
 

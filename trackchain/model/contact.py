@@ -54,8 +54,6 @@ class ContactForces:
     link_R: np.ndarray
 
 
-
-
 class ContactModel:
     """Contact of two chains of n links with their wheels.
 

@@ -136,7 +136,6 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
     ok = ok and state["done"] == steps
     if ok:
         take_record(steps)  # the final state, t_end (a whole number of output intervals)
-    wall = time.perf_counter() - t0
     if bar is not None:
         bar.update(state["done"] - bar.n)
         bar.close()
@@ -146,7 +145,12 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
                    links="rigid", dt=h, output_dt=sim.output_dt, link_mass_kg=props.mass,
                    link_center_of_mass_m=props.center_of_mass, link_inertia_kgm2=props.inertia,
                    params=params)
+    t1 = time.perf_counter()  # the records' derived datasets count as recording time
     record = rec.to_record(info)
+    t2 = time.perf_counter()
     if every is not None:
         record = dataclasses.replace(record, every_step=every.to_record(info))
-    return RunResult(record, state["done"], wall, dict(r.timing))
+    t3 = time.perf_counter()
+    r.timing["record"] += t2 - t1
+    r.timing["every_step"] += t3 - t2
+    return RunResult(record, state["done"], t3 - t0, dict(r.timing))
