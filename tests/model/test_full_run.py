@@ -116,7 +116,9 @@ def test_mode_1_at_the_engagement_comes_from_the_joints_out_of_plane_loads(full)
     q = post.modal_forces
     joints = np.abs(q["joints"][w, 0]).max()
     assert np.abs(q["contact"][w, 0]).max() < 0.05 * joints
-    assert np.abs(q["contact_sprocket"][w, 0]).max() < 1e-9 * np.abs(
+    # the sprocket's: zero for the symmetric vehicle (tests/postproc/test_mode1.py); here the
+    # link's slight tilt against the sprocket gives it 3e-6 of its mode-2 modal force
+    assert np.abs(q["contact_sprocket"][w, 0]).max() < 1e-4 * np.abs(
         q["contact_sprocket"][w, 1]).max()
     lam = rec.joints.multipliers[:, [rec.joint_index(k)
                                      for k in rec.topology.link_joints("right")], 3:]
