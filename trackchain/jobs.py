@@ -153,10 +153,10 @@ def _bar(show: bool, desc: str, total: int | None = None):
 def _write_snapshots_vtu(run_dir: Path, params: Params, von_mises: dict) -> None:
     """The clamped static snapshots as VTU files for ParaView (``static_<kind>.vtu``, cell
     field ``von_mises`` Pa); their stresses are also in postproc.h5 (``snapshots/``)."""
-    from trackchain.fe_link.link import build_link
+    from trackchain.fe_link.link import link_mesh
     from trackchain.io.vtu import write_mesh_vtu
 
-    mesh = build_link(params.link, "paper").mesh
+    mesh = link_mesh(params.link, "paper")
     for kind, vm in von_mises.items():
         write_mesh_vtu(run_dir / f"static_{kind}.vtu", mesh, cell_fields={"von_mises": vm})
 
@@ -180,10 +180,10 @@ def figures_job(run_dir: str | Path, link: int = 50, progress: bool = False) -> 
     bar = _bar(progress, "figures")
     paths = vehicle_figures(rec, run_dir / FIGURES, link, bar)
     if pp is not None:
-        from trackchain.fe_link.link import build_link
+        from trackchain.fe_link.link import link_mesh
         from trackchain.visuals.postproc import postproc_figures
 
-        mesh = build_link(rec.params.link, "paper").mesh
+        mesh = link_mesh(rec.params.link, "paper")
         paths += postproc_figures(pp, run_dir / FIGURES, mesh, bar,
                                   rec.topology.pin_joints(pp.info.link))
     bar.close()

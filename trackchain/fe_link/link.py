@@ -70,10 +70,15 @@ def mass_properties(mesh: Mesh, mass: float) -> MassProperties:
     return MassProperties(mass, volume, density, com, inertia)
 
 
+def link_mesh(link: Link, mesh_name: str = "paper") -> Mesh:
+    """The mesh of the link of ``link`` at resolution ``mesh_name`` (coarse|paper|fine),
+    without assembling its matrices."""
+    return build_link_mesh(link.geometry, link.mesh.get(mesh_name))  # validates the name
+
+
 def build_link(link: Link, mesh_name: str = "paper") -> LinkFE:
     """Mesh and assemble the link of ``link`` at resolution ``mesh_name`` (coarse|paper|fine)."""
-    res = link.mesh.get(mesh_name)  # validates the name before any meshing
-    mesh = build_link_mesh(link.geometry, res)
+    mesh = link_mesh(link, mesh_name)
     props = mass_properties(mesh, link.mass)
     D = hex8.elasticity_matrix(link.material.youngs_modulus, link.material.poisson_ratio)
     K = assembly.stiffness_matrix(mesh.nodes, mesh.hexes, D, link.mesh.formulation)

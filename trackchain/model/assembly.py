@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from trackchain.fe_link.link import MassProperties, build_link, mass_properties
+from trackchain.fe_link.link import MassProperties, link_mesh, mass_properties
 from trackchain.kinematics import GRAVITY
 from trackchain.model.layout import Layout, build_layout
 from trackchain.params import Params
@@ -99,7 +99,7 @@ def build_vehicle(params: Params, link_props: MassProperties | None = None) -> V
 
     layout = build_layout(params)  # validates the chain wrap before anything is built
     if link_props is None:
-        link_props = mass_properties(build_link(params.link, "paper").mesh, params.link.mass)
+        link_props = mass_properties(link_mesh(params.link, "paper"), params.link.mass)
     SC = exu.SystemContainer()
     veh = Vehicle(params, Topology.of(params), layout, link_props, SC, SC.AddSystem())
     _add_bodies(veh)

@@ -70,20 +70,6 @@ class Runner:
         self.peak = np.zeros((len(CONTACT_KINDS), n_l))
         self.applied = _zero_forces(n_l, n_w)  # the loads acting over the current step
 
-    def states(self, predict: float = 0.0) -> tuple[np.ndarray, ...]:
-        """Positions (nb, 3), Euler parameters (nb, 4) and their rates of every moving body.
-        With ``predict`` = h the positions are predicted to the step's end by
-        :func:`predict_positions` (velocities are left at t)."""
-        import exudyn as exu
-
-        sd = self.mbs.systemData
-        q = sd.GetODE2Coordinates(exu.ConfigurationType.Current)[self.coord] + self.q_ref
-        qt = sd.GetODE2Coordinates_t(exu.ConfigurationType.Current)[self.coord]
-        if predict:
-            qtt = sd.GetODE2Coordinates_tt(exu.ConfigurationType.Current)[self.coord]
-            q = predict_positions(q, qt, qtt, predict)
-        return q[:, :3], q[:, 3:], qt[:, :3], qt[:, 3:]
-
     def current_coordinates(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The current coordinates of every moving body as integrated: q (nb, 7) = position
         and Euler parameters, and their first and second time derivatives."""
@@ -94,9 +80,15 @@ class Runner:
                 sd.GetODE2Coordinates_t(cur)[self.coord],
                 sd.GetODE2Coordinates_tt(cur)[self.coord])
 
-    def body_states(self, predict: float = 0.0) -> BodyStates:
-        R, ep, v, ept = self.states(predict)
-        return BodyStates(R, rotation_from_ep(ep), v, omega_global(ep, ept))
+    def body_states(self, predict: float = 0.0, coords: tuple | None = None) -> BodyStates:
+        """The states of every moving body from ``coords`` (``current_coordinates()``, read
+        if not given); with ``predict`` = h the positions are predicted to the step's end by
+        :func:`predict_positions` (velocities are left at t)."""
+        q, qt, qtt = coords if coords is not None else self.current_coordinates()
+        if predict:
+            q = predict_positions(q, qt, qtt, predict)
+        ep, ept = q[:, 3:], qt[:, 3:]
+        return BodyStates(q[:, :3], rotation_from_ep(ep), qt[:, :3], omega_global(ep, ept))
 
     def apply_contact(self, s: BodyStates, dt: float = 0.0) -> ContactForces:
         """Evaluate the contact forces for the (predicted) states ``s``, to be held for the

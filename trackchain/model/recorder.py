@@ -68,10 +68,12 @@ class Recorder:
         return {k: np.array(v) if v else np.zeros(shapes[k], int if "body" in k else float)
                 for k, v in out.items()}
 
-    def record(self, t: float, cf: ContactForces, peak: np.ndarray | None) -> None:
-        """Record the current state, labelled ``t`` (the time of that state, s), with the
-        contact forces ``cf`` that acted over the step ending at it and the interval's
-        peaks ``peak`` (kinds, all links) N (None: the step's own force magnitudes).
+    def record(self, t: float, coords: tuple, cf: ContactForces,
+               peak: np.ndarray | None) -> None:
+        """Record the current state, labelled ``t`` (the time of that state, s), of the
+        runner's ``current_coordinates()`` ``coords``, with the contact forces ``cf`` that
+        acted over the step ending at it and the interval's peaks ``peak`` (kinds, all
+        links) N (None: the step's own force magnitudes).
 
         Only raw arrays are kept here (this runs at every step for the analysed links); the
         derived datasets are computed for all records at once by :meth:`to_record`."""
@@ -79,7 +81,7 @@ class Recorder:
 
         r = self.r
         mbs, out = r.mbs, exu.OutputVariableType
-        q, qt, qtt = (a[self.rows] for a in r.current_coordinates())
+        q, qt, qtt = (a[self.rows] for a in coords)
         angle = []
         for side in SIDES:
             rot = mbs.GetNodeOutput(r.veh.nodes[r.topology.sprocket(side)], out.RotationMatrix)

@@ -61,7 +61,7 @@ class RunResult:
         """The wall seconds and their parts, as summary.json reports them."""
         return {"wall_s": self.wall_s, "solver_s": self.solver_s, "contact_s": self.contact_s,
                 "coupling_s": self.coupling_s, "record_s": self.timing["record"],
-                "record_every_step_s": self.timing.get("every_step", 0.0)}
+                "record_every_step_s": self.timing["every_step"]}
 
 
 def run(params: Params, t_end: float | None = None, dt: float | None = None,
@@ -90,14 +90,14 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
 
         bar = tqdm(total=steps, unit="step", desc="simulate", mininterval=1.0)
 
-    def take_record(k: int) -> None:
+    def take_record(k: int, coords: tuple) -> None:
         t0 = time.perf_counter()
-        if k % out_every == 0:
-            rec.record(k * h, r.applied, r.peak)  # the loads of the step that ended at it
+        if k % out_every == 0:  # the loads of the step that ended at it
+            rec.record(k * h, coords, r.applied, r.peak)
             r.peak[:] = 0.0
         t1 = time.perf_counter()
         if every is not None:
-            every.record(k * h, r.applied, None)
+            every.record(k * h, coords, r.applied, None)
         r.timing["record"] += t1 - t0
         r.timing["every_step"] += time.perf_counter() - t1
 
@@ -105,14 +105,15 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
         k = state["done"]  # the state is at k h; the step ends at t_next = (k + 1) h
         try:
             t0 = time.perf_counter()
-            s = r.body_states(h)  # predicted to the step's end; finite iff the state is
+            coords = r.current_coordinates()  # read once a step, for the contact and records
+            s = r.body_states(h, coords)  # predicted to the step's end; finite iff the state is
             r.timing["state"] += time.perf_counter() - t0
             if not (np.all(np.isfinite(s.R)) and np.all(np.isfinite(s.v))):
                 state["fail"] = (f"state not finite at t = {k * h:.5f} s (step {k}); likely "
                                  "cause: contact penetration too deep for the step size "
                                  "(reduce dt)")
                 return False
-            take_record(k)
+            take_record(k, coords)
             set_drive(r.veh, t_next)  # the drive constraint holds at the step's end
             r.apply_contact(s, h)
         except KeyboardInterrupt:
@@ -135,7 +136,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
         ok, message = False, state["fail"]
     ok = ok and state["done"] == steps
     if ok:
-        take_record(steps)  # the final state, t_end (a whole number of output intervals)
+        take_record(steps, r.current_coordinates())  # the final state, at t_end
     if bar is not None:
         bar.update(state["done"] - bar.n)
         bar.close()

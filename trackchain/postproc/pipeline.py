@@ -186,10 +186,8 @@ def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: st
     P_sta = sum(groups[g] for g in STATIC_ORIGINS) / w**2
     stage("stresses")
     sm = link_stress_modes(fe, modes)  # (K, ne, 6)
-    picks = {k: v for k, v in fe.mesh.picks.items() if k.startswith("element_")}
-    pick_idx = list(picks.values())
-    s_dyn = np.einsum("tk,kei->tei", P_dyn, sm[:, pick_idx])
-    s_sta = np.einsum("tk,kei->tei", P_sta, sm[:, pick_idx])
+    picks = element_picks(fe)
+    s_dyn, s_sta = pick_stresses(P_dyn, sm, picks), pick_stresses(P_sta, sm, picks)
     vm_dyn_all = _peak_von_mises(P_dyn, sm)
     vm_sta_all = _peak_von_mises(P_sta, sm)
     r_f, r_m = newton_euler_residual(src, rx)
@@ -212,6 +210,17 @@ def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: st
                     P_dyn @ phi_node.T, P_sta @ phi_node.T,
                     np.einsum("tij,tj->ti", At, rx.rear_force[:, li]),
                     np.einsum("tij,tj->ti", At, rx.front_force[:, li]), used, every, snaps)
+
+
+def element_picks(fe: LinkFE) -> dict[str, int]:
+    """The named elements of the link's mesh (the paper's 865, 834, 1354): name -> index."""
+    return {k: v for k, v in fe.mesh.picks.items() if k.startswith("element_")}
+
+
+def pick_stresses(P: np.ndarray, sm: np.ndarray, picks: dict[str, int]) -> np.ndarray:
+    """Stresses (..., n_picks, 6) Pa of the elements ``picks`` for modal coordinates
+    P (..., K) and stress modes sm (K, ne, 6)."""
+    return np.einsum("...k,kei->...ei", P, sm[:, list(picks.values())])
 
 
 def _peak_von_mises(P: np.ndarray, sm: np.ndarray, chunk: int = 256) -> np.ndarray:
@@ -237,13 +246,11 @@ def every_link_named_peaks(rec: RunRecord, n_modes: int = 10, mesh: str = "paper
                                       params.link.geometry.pitch, modes.omega,
                                       modal_damping_ratios(n_modes))
     sm = link_stress_modes(fe, modes)
-    out = {}
-    for name, e in fe.mesh.picks.items():
-        if name.startswith("element_"):
-            measure = paper_measure(name)
-            out[name] = {kind: measure(np.einsum("tlk,ki->tli", P, sm[:, e])).max(0)
-                         for kind, P in (("dynamic", P_dyn), ("static", P_sta))}
-    return out
+    picks = element_picks(fe)
+    stress = {"dynamic": pick_stresses(P_dyn, sm, picks),  # (n, L, n_picks, 6)
+              "static": pick_stresses(P_sta, sm, picks)}
+    return {name: {kind: paper_measure(name)(s[..., j, :]).max(0) for kind, s in stress.items()}
+            for j, name in enumerate(picks)}
 
 
 def summary(post: LinkPost) -> dict:
