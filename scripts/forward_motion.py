@@ -29,7 +29,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=HelpFormatter)
     ap.add_argument("--config", default=None, help="parameter file (default: paper vehicle)")
-    ap.add_argument("--links", default="rigid", help="link model: rigid")
+    ap.add_argument("--links", default=None, choices=("rigid", "ffrf"),
+                    help="link model (default: [links] model, rigid)")
+    ap.add_argument("--flexible", default=None, help="flexible links of an ffrf vehicle "
+                    "('45-55' or 'all'; implies --links ffrf)")
     ap.add_argument("--t-end", type=float, default=None, help="simulated time, s")
     ap.add_argument("--dt", type=float, default=None, help="time step, s")
     ap.add_argument("--record-links", default=None, help="links recorded at every step "
@@ -46,7 +49,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     progress = not args.no_progress
     try:  # every input (parameters, link, run folder) is checked before the run
         params = checked_params(load_params(args.config), args.t_end, args.dt, args.links,
-                                args.record_links)
+                                args.record_links, args.flexible)
         Topology.of(params).check_link(args.link)
         summary = simulate_job(params, out, progress=progress, force=args.force)
     except InputError as exc:

@@ -107,10 +107,17 @@ def format_modes_table(s: dict) -> str:
 
 
 def _vehicle_parser(sub, name: str, help_: str):
-    """A subcommand with the vehicle's common options (--config, --links)."""
+    """A subcommand with the vehicle's common options (--config, --links, --flexible)."""
     p = _parser(sub, name, help_)
     _add_config(p)
-    p.add_argument("--links", default="rigid", help="link model: rigid (ffrf: not yet)")
+    links = load_params().links
+    p.add_argument("--links", default=None, choices=("rigid", "ffrf"),
+                   help=f"link model: rigid bodies, or ffrf floating-frame flexible bodies "
+                   f"(default: [links] model, '{links.model}' for the paper vehicle)")
+    p.add_argument("--flexible", default=None, metavar="LINKS",
+                   help=f"the flexible links of an ffrf vehicle, numbers and ranges "
+                   f"('45-55,60') or 'all'; the others stay rigid; implies --links ffrf "
+                   f"(default: [links] flexible, '{links.flexible}')")
     return p
 
 
@@ -125,7 +132,8 @@ def cmd_info(args: argparse.Namespace) -> int:
     from trackchain.jobs import checked_params
     from trackchain.model.assembly import build_vehicle, system_counts
 
-    params = checked_params(load_params(args.config), None, None, args.links)
+    params = checked_params(load_params(args.config), None, None, args.links,
+                            flexible=args.flexible)
     counts = system_counts(build_vehicle(params))
     if args.json:
         print(json.dumps(counts, indent=2))
@@ -160,7 +168,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from trackchain.jobs import checked_params, default_out, simulate_job
 
     params = checked_params(load_params(args.config), args.t_end, args.dt, args.links,
-                            args.record_links)
+                            args.record_links, args.flexible)
     out = args.out or default_out("simulate")
     summary = simulate_job(params, out, progress=not args.no_progress, force=args.force)
     print(json.dumps({k: summary[k] for k in ("run_id", "completed", "message", "t_end",

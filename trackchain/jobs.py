@@ -21,15 +21,22 @@ def default_out(command: str) -> Path:
 
 
 def checked_params(params: Params, t_end: float | None, dt: float | None,
-                   links: str = "rigid", record_links: str | None = None) -> Params:
-    """Apply command-line overrides, validated before anything is built. With ``dt`` the
-    record interval becomes the whole multiple of it nearest to ``simulation.output_dt`` that
-    divides t_end; with a ``t_end`` shorter than that interval, the interval becomes
-    ``t_end``."""
-    if links != "rigid":
-        raise ParameterError(f"links = {links!r}: must be 'rigid' (the FFRF link model is "
-                             "not implemented yet)")
+                   links: str | None = None, record_links: str | None = None,
+                   flexible: str | None = None) -> Params:
+    """Apply command-line overrides, validated before anything is built. ``links``
+    (rigid/ffrf) and ``flexible`` (LINKS) set ``[links] model`` and ``flexible``; a
+    ``flexible`` alone implies ffrf. With ``dt`` the record interval becomes the whole
+    multiple of it nearest to ``simulation.output_dt`` that divides t_end; with a ``t_end``
+    shorter than that interval, the interval becomes ``t_end``."""
     changes = {}
+    if flexible is not None:
+        if links == "rigid":
+            raise ParameterError(f"flexible = {flexible!r}: needs links = 'ffrf' (got "
+                                 "--links rigid)")
+        links = "ffrf"
+        changes["links__flexible"] = flexible
+    if links is not None:
+        changes["links__model"] = links
     if record_links is not None:
         changes["simulation__record_links"] = record_links
     if t_end is not None:
@@ -105,6 +112,7 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
     from trackchain.io.results import write_postproc
     from trackchain.postproc.pipeline import (
         STAGES,
+        coupled_summary,
         postprocess_link,
         snapshot_summary,
         summary,
@@ -134,6 +142,9 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
     if post.forcing != "records":  # the same link driven by the 1 ms records, to compare
         s["elements_output_step_forcing"] = summary(postprocess_link(
             rec, link, n_modes, forcing="records"))["elements"]
+    coupled = coupled_summary(rec, s)
+    if coupled is not None:  # an ffrf run's flexible link: its stresses in the coupled run
+        s["coupled"] = coupled
     stage("writing")
     write_postproc(targets[0], to_record(post, rec.info.run_id, s))
     write_json(targets[1], s)

@@ -205,6 +205,43 @@ class Link:
         _positive("link.mass", self.mass)
 
 
+LINK_MODELS = ("rigid", "ffrf")
+BASES = ("free-free", "free-free+attachment")
+
+
+@dataclass(frozen=True)
+class Links:
+    """The track links' model: ``rigid`` bodies, or ``ffrf`` floating-frame flexible bodies
+    (component-mode synthesis from fe_link) for the links ``flexible`` (LINKS), the rest
+    rigid; ``basis`` (``BASES``): the first ``free_modes`` free-free modes, with or without
+    the pin bores' inertia-relief attachment modes; joint markers average ``interface_nodes``
+    nodes of each bore; the FE model is the link mesh ``mesh``."""
+
+    model: str
+    flexible: str
+    basis: str
+    free_modes: int
+    interface_nodes: int
+    mesh: str
+
+    def __post_init__(self) -> None:
+        _require(self.model in LINK_MODELS, f"links.model = {self.model!r}: must be one of "
+                 f"{', '.join(LINK_MODELS)}")
+        _require(self.basis in BASES, f"links.basis = {self.basis!r}: must be one of "
+                 f"{', '.join(BASES)}")
+        _require(isinstance(self.free_modes, int) and not isinstance(self.free_modes, bool)
+                 and 1 <= self.free_modes <= 10,
+                 f"links.free_modes = {self.free_modes!r}: must be an integer in [1, 10] "
+                 "(Table II gives the damping of ten modes)")
+        _require(isinstance(self.interface_nodes, int)
+                 and not isinstance(self.interface_nodes, bool)
+                 and 3 <= self.interface_nodes <= 1000,
+                 f"links.interface_nodes = {self.interface_nodes!r}: must be an integer in "
+                 "[3, 1000] (a rigid marker needs three nodes)")
+        _require(self.mesh in MESH_NAMES, f"links.mesh = {self.mesh!r}: must be one of "
+                 f"{', '.join(MESH_NAMES)}")
+
+
 # --------------------------------------------------------------------------------------------
 # Vehicle (docs/model.md sections 2 and 14)
 # --------------------------------------------------------------------------------------------
@@ -426,6 +463,7 @@ class Params:
     cut_joint: CutJoint
     drive: Drive
     simulation: Simulation
+    links: Links
 
     def __post_init__(self) -> None:
         from trackchain.topology import Topology
@@ -436,6 +474,18 @@ class Params:
                  f"track.reference_link = {self.track.reference_link!r}: must be a right-chain "
                  f"link number in [{right[0]}, {right[-1]}]")
         top.parse_links(self.simulation.record_links, "simulation.record_links")
+        if self.links.model == "ffrf":
+            _require(bool(top.parse_links(self.links.flexible, "links.flexible")),
+                     f"links.flexible = {self.links.flexible!r}: names no link; with "
+                     "links.model = 'ffrf' give the flexible links ('45-55,60' or 'all')")
+
+    def flexible_links(self) -> list[int]:
+        """The flexible links' numbers (none for rigid links), ascending."""
+        from trackchain.topology import Topology
+
+        if self.links.model == "rigid":
+            return []
+        return Topology.of(self).parse_links(self.links.flexible, "links.flexible")
 
 
 # --------------------------------------------------------------------------------------------

@@ -23,6 +23,7 @@ from trackchain.io.schema import (
     CHUNK_ROWS,
     COMPRESS_ABOVE,
     FORMAT_VERSION,
+    FlexibleRecord,
     POSTPROC_FORMAT,
     RESULTS_FORMAT,
     PostprocRecord,
@@ -37,8 +38,8 @@ from trackchain.io.schema import (
 
 
 def _write(path: str | Path, fmt: str, record, subs: dict | None = None) -> Path:
-    """Write ``record`` (and the records ``subs``, {group: record of the same class}, under
-    their group names) to ``path`` atomically."""
+    """Write ``record`` (and the records ``subs``, {group: record}, under their group
+    names) to ``path`` atomically."""
     path = Path(path)
     cls = type(record)
     with atomic_path(path) as tmp:
@@ -50,8 +51,8 @@ def _write(path: str | Path, fmt: str, record, subs: dict | None = None) -> Path
                 f.attrs[stored] = to_json(value) if spec.dtype == "json" else value
             for prefix, rec in [("", record)] + [(f"{g}/", r) for g, r in (subs or {}).items()]:
                 arrays = flatten(rec)
-                check_shapes(cls, arrays, f"{path} (writing {prefix or 'records'})")
-                _write_datasets(f, cls, arrays, prefix)
+                check_shapes(type(rec), arrays, f"{path} (writing {prefix or 'records'})")
+                _write_datasets(f, type(rec), arrays, prefix)
     return path
 
 
@@ -69,9 +70,9 @@ def _write_datasets(f, cls: type, arrays: dict, prefix: str) -> None:
                                                                  spec.meaning)
 
 
-def _read(path: str | Path, fmt: str, cls: type, what: str, subs: tuple[str, ...] = ()):
+def _read(path: str | Path, fmt: str, cls: type, what: str, subs: dict[str, type] | None = None):
     """(arrays, attribute values, info class, {group: arrays} of the sub-records ``subs``
-    present in the file), every dataset and attribute checked."""
+    ({group: record class}) present in the file), every dataset and attribute checked."""
     path = Path(path)
     if not path.is_file():
         raise FileFormatError(f"{path}: no such {what} file")
@@ -102,7 +103,8 @@ def _read(path: str | Path, fmt: str, cls: type, what: str, subs: tuple[str, ...
                 raise FileFormatError(f"{path}: attribute {stored} is not {spec.dtype} of "
                                       f"shape {spec.shape} ({exc})") from exc
         arrays = _read_datasets(f, path, cls, "")
-        sub_arrays = {g: _read_datasets(f, path, cls, f"{g}/") for g in subs if g in f}
+        sub_arrays = {g: _read_datasets(f, path, c, f"{g}/") for g, c in (subs or {}).items()
+                      if g in f}
     info_cls = typing.get_type_hints(cls)["info"]
     return arrays, values, info_cls, sub_arrays
 
@@ -157,7 +159,8 @@ def _decoded(a: np.ndarray, dtype: str) -> np.ndarray:
 def write_results(path: str | Path, record: RunRecord) -> Path:
     """Write the records of a run to ``path`` (HDF5) atomically, with its every-step
     records (``record.every_step``) under ``every_step/``."""
-    subs = {"every_step": record.every_step} if record.every_step is not None else {}
+    subs = {g: getattr(record, g) for g in ("every_step", "flexible")
+            if getattr(record, g) is not None}
     return _write(path, RESULTS_FORMAT, record, subs)
 
 
@@ -168,7 +171,8 @@ def read_results(path: str | Path) -> RunRecord:
     from trackchain.topology import CONTACT_KINDS, Topology
 
     arrays, values, info_cls, subs = _read(path, RESULTS_FORMAT, RunRecord, "results",
-                                           ("every_step",))
+                                           {"every_step": RunRecord,
+                                            "flexible": FlexibleRecord})
     try:
         values["params"] = params_from_dict(values["params"])
     except InputError as exc:
@@ -203,7 +207,28 @@ def read_results(path: str | Path) -> RunRecord:
             raise FileFormatError(f"{path}: dataset every_step/time is not every step "
                                   f"({info.dt:g} s) of the records' times")
         every = build(RunRecord, sub, info)
-    return dataclasses.replace(build(RunRecord, arrays, info), every_step=every)
+    flexible = _check_flexible(path, info, subs.get("flexible"), arrays["time"])
+    return dataclasses.replace(build(RunRecord, arrays, info), every_step=every,
+                               flexible=flexible)
+
+
+def _check_flexible(path, info, sub: dict | None, times: np.ndarray) -> FlexibleRecord | None:
+    """The ``flexible/`` group, present exactly for an ffrf run with its links' numbers and
+    every step's time; FileFormatError otherwise."""
+    links = info.params.flexible_links()
+    if bool(links) != (sub is not None):
+        raise FileFormatError(f"{path}: {'missing' if links else 'unexpected'} group "
+                              f"flexible (links.model = {info.params.links.model!r})")
+    if sub is None:
+        return None
+    if list(sub["link_number"]) != links:
+        raise FileFormatError(f"{path}: dataset flexible/link_number does not match "
+                              "links.flexible")
+    t, every_n = sub["time"], round(info.output_dt / info.dt)
+    if not np.array_equal(t[::every_n], times):
+        raise FileFormatError(f"{path}: dataset flexible/time is not every step "
+                              f"({info.dt:g} s) of the records' times")
+    return build(FlexibleRecord, sub, None)
 
 
 def write_postproc(path: str | Path, record: PostprocRecord) -> Path:

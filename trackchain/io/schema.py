@@ -131,13 +131,48 @@ class Sprocket:
 
 
 @dataclass(frozen=True)
+class FlexibleRecord:
+    """The flexible links of an ffrf run (``flexible/`` in results.h5), at every step."""
+
+    time: np.ndarray = ds(("s",), "s", "", "every step's time, t = 0 ... t_end")
+    link_number: np.ndarray = ds(("F",), "", "", "the flexible links' numbers", "int")
+    frequencies_hz: np.ndarray = ds(("M",), "Hz", "", "frequencies of the reduced basis "
+                                    "(the first free_modes are the free-free modes)")
+    damping_ratio: np.ndarray = ds(("M",), "", "", "modal damping ratios (Table II / 100)")
+    modal_coordinates: np.ndarray = ds(("s", "F", "M"), "kg^0.5 m", "link",
+                                       "reduced (mass-normalised) coordinates q of each "
+                                       "flexible link, as integrated in the coupled run")
+    free_projection: np.ndarray = ds(("Mf", "M"), "", "", "P = Phi_free^T M Phi: the "
+                                     "deformation Phi q projected on the free-free modes of "
+                                     "the decoupled route is P q")
+    free_modal_coordinates: np.ndarray = ds(("s", "F", "Mf"), "kg^0.5 m", "",
+                                            "that projection, P q")
+    contact_modal_force: np.ndarray = ds(("s", "F", "M"), "N/kg^0.5", "", "modal force of "
+                                         "the contact loads held over the step ending at "
+                                         "each record")
+    bore_displacement_modes: np.ndarray = ds((2, "M", 3), "m/(kg^0.5 m)", "link",
+                                             "mean displacement of the rear and front bore's "
+                                             "interface nodes (the joint markers) per unit "
+                                             "coordinate")
+    pick_names: np.ndarray = ds(("P",), "", "", "named elements", "str")
+    pick_elements: np.ndarray = ds(("P",), "", "", "their element indices", "int")
+    stress_modes_named: np.ndarray = ds(("M", "P", 6), "Pa/(kg^0.5 m)", "link",
+                                        "their element-centre stress per unit coordinate of "
+                                        "each basis vector")
+    stress_named: np.ndarray = ds(("s", "F", "P", 6), "Pa", "link", "element-centre stress "
+                                  "of the named elements from the coupled run's coordinates "
+                                  "(sigma = sum_k q_k sigma_k; Voigt xx, yy, zz, xy, yz, zx; "
+                                  "float32)")
+
+
+@dataclass(frozen=True)
 class RunInfo:
     run_id: str = attr("", "unique id of the run (also in summary.json and postproc.h5)", "str")
     completed: bool = attr("", "the run reached t_end", "bool")
     message: str = attr("", "why it stopped, with the time", "str")
     trackchain_version: str = attr("", "version that wrote the file", "str")
     exudyn_version: str = attr("", "Exudyn version of the run", "str")
-    links: str = attr("", "link model (rigid)", "str")
+    links: str = attr("", "link model (rigid, or ffrf: some or all links flexible)", "str")
     dt: float = attr("s", "time step used")
     output_dt: float = attr("s", "interval between records")
     link_mass_kg: float = attr("kg", "link mass")
@@ -162,6 +197,8 @@ class RunRecord:
     # the every-step records of the analysed links (simulation.record_links): the same
     # layout under ``every_step/``, its bodies, joints and links a subset; None if not kept
     every_step: RunRecord | None = field(default=None, metadata={"sub_record": True})
+    # an ffrf run's flexible links (``flexible/``); None for rigid links
+    flexible: FlexibleRecord | None = field(default=None, metadata={"sub_record": True})
 
     @property
     def params(self):
@@ -468,6 +505,14 @@ step (2.5e-4 s), under `every_step/` with exactly the datasets below (`every_ste
 steps (t = 0 ... t_end, 14 001 for 3.5 s); `cut/force` and `sprocket/angle` are complete.
 The post-processor drives a recorded link's modal equations with these every-step loads.
 
+**Flexible links.** A run with `links.model = "ffrf"` also holds, under `flexible/`, the
+reduced coordinates of each flexible link at every step and the stresses of its named
+elements computed from them (table below): `s` is the steps (t = 0 ... t_end), `F` the
+flexible links (`links.flexible`), `M` the reduced basis's vectors (20 with the default
+`free-free+attachment` basis), `Mf` its free-free modes (10). The other datasets are those of
+a rigid run; a flexible link's `bodies/*` are those of its centre of mass (fixed in its
+mean-axis floating frame), its joints' `u0`/`u1` the bore centres.
+
 Frames: `global` (X forward, Y up, Z lateral), `body` (the body's
 centroidal frame), `link` (the link frame: x rear pin to front pin, y towards the rails,
 z along the pins).
@@ -481,6 +526,10 @@ Attributes:
 Datasets:
 
 {markdown_table(RunRecord)}
+
+Datasets under `flexible/` (ffrf runs only):
+
+{markdown_table(FlexibleRecord)}
 
 ## postproc.h5
 

@@ -18,6 +18,15 @@ import numpy as np
 from trackchain.fe_link.link import MassProperties, link_mesh, mass_properties
 from trackchain.kinematics import GRAVITY
 from trackchain.model.layout import Layout, build_layout
+from trackchain.model.flexible import (
+    FlexibleBody,
+    FlexibleLinkModel,
+    add_flexible_link,
+    add_modal_loads,
+    bore_marker,
+    flexible_link_model,
+    pin_end_marker,
+)
 from trackchain.params import Params
 from trackchain.topology import CHASSIS, GROUND, SIDES, Topology
 
@@ -36,7 +45,11 @@ class Vehicle:
     ``nodes``/``bodies``: body number -> Exudyn node / object index (ground has no node);
     ``wheel_joints``: wheel body number -> joint object; ``link_joints``: joint k -> object;
     ``cut_joints``: side -> the two spring-damper objects; ``drives``: side -> constraint;
-    ``link_loads``/``wheel_loads``: body number -> (force load, torque load) (global frame).
+    ``link_loads``/``wheel_loads``: body number -> (force load, torque load) (global frame;
+    a flexible link's act at its rigid node, the link-frame origin);
+    ``flex``: the flexible links' shared model (None with rigid links); ``flexible``: link
+    number -> :class:`FlexibleBody` handles; ``modal_loads``: link number -> one load per
+    modal coordinate.
     """
 
     params: Params
@@ -53,6 +66,22 @@ class Vehicle:
     drives: dict[str, int] = field(default_factory=dict)
     link_loads: dict[int, tuple[int, int]] = field(default_factory=dict)
     wheel_loads: dict[int, tuple[int, int]] = field(default_factory=dict)
+    flex: FlexibleLinkModel | None = None
+    flexible: dict[int, FlexibleBody] = field(default_factory=dict)
+    modal_loads: dict[int, list[int]] = field(default_factory=dict)
+
+    @property
+    def links_model(self) -> str:
+        """``rigid`` or ``ffrf`` (some or all links flexible)."""
+        return "ffrf" if self.flexible else "rigid"
+
+    def layout_rotation(self, link: int) -> np.ndarray:
+        """The initial rotation (3, 3) link -> global of link ``link``."""
+        from exudyn.rigidBodyUtilities import RotationMatrixZ
+
+        side = self.topology.side_of_link(link)
+        k = self.topology.links(side).index(link)
+        return np.asarray(RotationMatrixZ(float(self.layout.link_angle[k])))
 
     def joint_object(self, joint: int) -> int:
         """The Exudyn object of revolute joint ``joint`` (a wheel's or a link's)."""
@@ -91,17 +120,26 @@ def _disc_inertia(mass: float, radius: float, width: float) -> np.ndarray:
     return np.diag([it, it, ia])
 
 
-def build_vehicle(params: Params, link_props: MassProperties | None = None) -> Vehicle:
-    """Build the rigid vehicle of ``params`` in a new Exudyn system (nothing is simulated).
+def build_vehicle(params: Params, link_props: MassProperties | None = None,
+                  flex: FlexibleLinkModel | None = None) -> Vehicle:
+    """Build the vehicle of ``params`` in a new Exudyn system (nothing is simulated): rigid
+    links, or with ``links.model = "ffrf"`` the links ``links.flexible`` as floating-frame
+    flexible bodies (:mod:`trackchain.model.flexible`).
 
-    ``link_props``: the links' mass properties (default: from the paper mesh of fe_link)."""
+    ``link_props``: the rigid links' mass properties (default: from the paper mesh of
+    fe_link); ``flex``: a prebuilt flexible-link model (default: built from ``params``)."""
     import exudyn as exu
 
     layout = build_layout(params)  # validates the chain wrap before anything is built
+    flexible = params.flexible_links()
+    if flexible and flex is None:
+        flex = flexible_link_model(params)  # the basis is checked before the system is built
     if link_props is None:
         link_props = mass_properties(link_mesh(params.link, "paper"), params.link.mass)
     SC = exu.SystemContainer()
-    veh = Vehicle(params, Topology.of(params), layout, link_props, SC, SC.AddSystem())
+    veh = Vehicle(params, Topology.of(params), layout, link_props, SC, SC.AddSystem(),
+                  flex=flex if flexible else None)
+    veh.flexible = {b: None for b in flexible}  # filled by _add_bodies
     _add_bodies(veh)
     _add_wheel_joints(veh)
     _add_link_joints(veh)
@@ -153,8 +191,13 @@ def _add_bodies(veh: Vehicle) -> None:
         for k, b in enumerate(top.links(side)):
             A = RotationMatrixZ(float(layout.link_angle[k]))
             mid = 0.5 * (layout.pins[k] + layout.pins[(k + 1) % n])
-            _add_body(veh, b, params.link.mass, veh.link_props.inertia,
-                      np.array([mid[0], mid[1], z]) + A @ com, A)
+            origin = np.array([mid[0], mid[1], z])
+            if b in veh.flexible:
+                fb = add_flexible_link(veh.mbs, veh.flex, origin, A, GRAVITY)
+                veh.flexible[b] = fb
+                veh.nodes[b], veh.bodies[b] = fb.node, fb.body
+            else:
+                _add_body(veh, b, params.link.mass, veh.link_props.inertia, origin + A @ com, A)
 
 
 def _add_wheel_joints(veh: Vehicle) -> None:
@@ -171,13 +214,53 @@ def _add_wheel_joints(veh: Vehicle) -> None:
 
 
 def _add_link_joints(veh: Vehicle) -> None:
-    """Revolute joint k between links k and k+1 at their shared pin."""
+    """Revolute joint k between links k and k+1 at their shared pin (on the bores' markers
+    where a link is flexible: link k's front bore, link k+1's rear bore)."""
     for side, z in zip(SIDES, veh.layout.chain_z):
         for k, b in enumerate(veh.topology.link_joints(side)):
             pin = veh.layout.pins[k + 1]
+            if b in veh.flexible or b + 1 in veh.flexible:
+                veh.link_joints[b] = _flexible_pin_joint(veh, b, np.array([pin[0], pin[1], z]))
+                continue
             veh.link_joints[b] = veh.mbs.CreateRevoluteJoint(
                 itemNumbers=[veh.bodies[b], veh.bodies[b + 1]], position=[pin[0], pin[1], z],
                 axis=[0, 0, 1], useGlobalFrame=True, show=False)
+
+
+def _pin_joint_frame() -> np.ndarray:
+    """The global joint frame (columns) Exudyn's CreateRevoluteJoint takes for axis +Z."""
+    from exudyn.rigidBodyUtilities import ComputeOrthonormalBasis
+
+    B = ComputeOrthonormalBasis([0.0, 0.0, 1.0])
+    return np.column_stack([-B[:, 2], B[:, 1], B[:, 0]])
+
+
+def _flexible_pin_joint(veh: Vehicle, joint: int, pin: np.ndarray) -> int:
+    """Revolute joint ``joint`` (links joint, joint + 1) at ``pin`` (3,) m global with a
+    flexible link on either side: a bore marker on a flexible link, a body marker on a rigid
+    one; the joint frame that of the rigid joints (axis Z)."""
+    import exudyn as exu
+    import exudyn.itemInterface as ei
+
+    mbs, AJ = veh.mbs, _pin_joint_frame()
+    markers, rots = [], []
+    for b, bore in ((joint, "front_bore"), (joint + 1, "rear_bore")):
+        A = veh.layout_rotation(b)
+        if b in veh.flexible:
+            m, _ = bore_marker(mbs, veh.flex, veh.bodies[b], bore)
+            markers.append(m)
+            rots.append(A.T @ AJ)
+        else:
+            com = mbs.GetNodeOutput(veh.nodes[b], exu.OutputVariableType.Position,
+                                    configuration=exu.ConfigurationType.Reference)
+            local = A.T @ (pin - np.asarray(com))
+            markers.append(mbs.AddMarker(ei.MarkerBodyRigid(
+                bodyNumber=veh.bodies[b], localHT=exu.HT(rotation=A.T @ AJ,
+                                                          translation=local))))
+            rots.append(np.eye(3))
+    return mbs.AddObject(ei.ObjectJointRevoluteZ(
+        markerNumbers=markers, rotationMarker0=rots[0].tolist(),
+        rotationMarker1=rots[1].tolist(), visualization=ei.VRevoluteJointZ(show=False)))
 
 
 def _add_cut_joints(veh: Vehicle) -> None:
@@ -190,14 +273,24 @@ def _add_cut_joints(veh: Vehicle) -> None:
         last, first = veh.topology.cut_joint(side)
         objs = []
         for dz in (-cj.pin_end_spacing / 2, cj.pin_end_spacing / 2):
-            m0 = mbs.AddMarker(ei.MarkerBodyPosition(
-                bodyNumber=veh.bodies[last], localPosition=list(np.array([p / 2, 0, dz]) - com)))
-            m1 = mbs.AddMarker(ei.MarkerBodyPosition(
-                bodyNumber=veh.bodies[first], localPosition=list(np.array([-p / 2, 0, dz]) - com)))
+            m0, m1 = (_pin_end(veh, b, bore, np.array([x, 0, dz]))
+                      for b, bore, x in ((last, "front_bore", p / 2),
+                                         (first, "rear_bore", -p / 2)))
             objs.append(mbs.AddObject(ei.ObjectConnectorCartesianSpringDamper(
                 markerNumbers=[m0, m1], stiffness=[cj.stiffness / 2] * 3,
                 damping=[cj.damping / 2] * 3)))
         veh.cut_joints[side] = objs
+
+
+def _pin_end(veh: Vehicle, b: int, bore: str, point: np.ndarray) -> int:
+    """A position marker at ``point`` (3,) m of link ``b``'s frame: on the body (rigid) or
+    averaging the bore's interface nodes on that side (flexible)."""
+    import exudyn.itemInterface as ei
+
+    if b in veh.flexible:
+        return pin_end_marker(veh.mbs, veh.flex, veh.bodies[b], bore, point)
+    return veh.mbs.AddMarker(ei.MarkerBodyPosition(
+        bodyNumber=veh.bodies[b], localPosition=list(point - veh.link_props.center_of_mass)))
 
 
 def _add_drives(veh: Vehicle) -> None:
@@ -224,7 +317,13 @@ def _add_contact_loads(veh: Vehicle) -> None:
 
     mbs, top = veh.mbs, veh.topology
     for b in top.wheel_bodies + top.link_bodies:
-        m = mbs.AddMarker(ei.MarkerBodyRigid(bodyNumber=veh.bodies[b], localPosition=[0, 0, 0]))
+        if b in veh.flexible:  # at the rigid node (the link-frame origin), and modal loads
+            m = mbs.AddMarker(ei.MarkerNodeRigid(nodeNumber=veh.nodes[b]))
+            veh.modal_loads[b] = add_modal_loads(mbs, veh.flexible[b].modal_node,
+                                                 veh.flex.n_modes)
+        else:
+            m = mbs.AddMarker(ei.MarkerBodyRigid(bodyNumber=veh.bodies[b],
+                                                 localPosition=[0, 0, 0]))
         fl = mbs.AddLoad(ei.LoadForceVector(markerNumber=m, loadVector=[0, 0, 0],
                                             bodyFixed=False))
         tl = mbs.AddLoad(ei.LoadTorqueVector(markerNumber=m, loadVector=[0, 0, 0],
@@ -241,7 +340,7 @@ def system_counts(veh: Vehicle) -> dict:
     cut_objs = {int(o) for objs in veh.cut_joints.values() for o in objs}
     for i in range(n_objects):
         t = mbs.GetObject(i)["objectType"]
-        if t == "RigidBody":
+        if t in ("RigidBody", "FFRFreducedOrder"):
             rigid += 1
         elif t == "JointRevoluteZ":
             revolute += 1
@@ -257,6 +356,8 @@ def system_counts(veh: Vehicle) -> dict:
     ae = len(mbs.systemData.GetAECoordinates())
     drive_eq = sum(len(mbs.systemData.GetObjectLTGAE(o)) for o in veh.drives.values())
     dof = ode2 - joint_eq - n_ep  # Euler-parameter normalisation: one equation per node
+    elastic = sum(len(mbs.systemData.GetNodeLTGODE2(fb.modal_node))
+                  for fb in veh.flexible.values())
     return {
         "bodies": n_bodies,
         "revolute_joints": revolute,
@@ -271,5 +372,9 @@ def system_counts(veh: Vehicle) -> dict:
         "dof_driven": dof - drive_eq,
         "links_per_chain": veh.topology.links_per_chain,
         "ode2_coordinates": ode2,
-        "links": "rigid",
+        "links": veh.links_model,
+        "flexible_links": len(veh.flexible),
+        "modes_per_flexible_link": veh.flex.n_modes if veh.flex else 0,
+        "elastic_coordinates": elastic,
+        "basis": veh.params.links.basis if veh.flex else "",
     }

@@ -12,9 +12,10 @@ import time
 
 import numpy as np
 
-from trackchain.kinematics import omega_global, rotation_from_ep
+from trackchain.kinematics import omega_body, omega_global, rotation_from_ep
 from trackchain.model.assembly import Vehicle, build_vehicle
-from trackchain.model.contact import BodyStates, ContactForces, ContactModel
+from trackchain.model.contact import BodyStates, ContactForces, ContactModel, _cross
+from trackchain.model.flexible import contact_modal_forces
 from trackchain.params import Params
 from trackchain.topology import CONTACT_KINDS
 
@@ -69,6 +70,21 @@ class Runner:
         # largest |force| (kinds, links) N of every step since the last record
         self.peak = np.zeros((len(CONTACT_KINDS), n_l))
         self.applied = _zero_forces(n_l, n_w)  # the loads acting over the current step
+        # flexible links: rows among the bodies and links, the CoM in the frame of the rigid
+        # node, their modal coordinates' indices and loads
+        flex = self.veh.flexible
+        self.flex_links = [b for b in top.link_bodies if b in flex]
+        self.rows_flex = np.array([row[b] for b in self.flex_links], int)
+        self.cols_flex = np.array([top.link_bodies.index(b) for b in self.flex_links], int)
+        self.flex_com = (self.veh.flex.center_of_mass if flex else np.zeros(3))
+        n_modes = self.veh.flex.n_modes if flex else 0
+        self.modal_index = np.array([[self.mbs.GetNodeODE2Index(flex[b].modal_node) + k
+                                      for k in range(n_modes)]
+                                     for b in self.flex_links], int).reshape(
+                                         len(self.flex_links), n_modes)
+        self.modal_loads = [self.veh.modal_loads[b] for b in self.flex_links]
+        self.modal = np.zeros(self.modal_index.shape)  # modal coordinates at the last read
+        self.modal_force = np.zeros(self.modal_index.shape)  # contact modal forces applied
 
     def current_coordinates(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The current coordinates of every moving body as integrated: q (nb, 7) = position
@@ -76,9 +92,28 @@ class Runner:
         import exudyn as exu
 
         sd, cur = self.mbs.systemData, exu.ConfigurationType.Current
-        return (sd.GetODE2Coordinates(cur)[self.coord] + self.q_ref,
-                sd.GetODE2Coordinates_t(cur)[self.coord],
-                sd.GetODE2Coordinates_tt(cur)[self.coord])
+        q_all = sd.GetODE2Coordinates(cur)
+        q = q_all[self.coord] + self.q_ref
+        qt, qtt = sd.GetODE2Coordinates_t(cur)[self.coord], sd.GetODE2Coordinates_tt(cur)[
+            self.coord]
+        if len(self.rows_flex):
+            self.modal = q_all[self.modal_index]
+            self._origin_to_com(q, qt, qtt)
+        return q, qt, qtt
+
+    def _origin_to_com(self, q: np.ndarray, qt: np.ndarray, qtt: np.ndarray) -> None:
+        """Move the flexible links' rigid-node coordinates (frame origin) to their centres of
+        mass, in place: R + A c, v + w x A c, a + alpha x A c + w x (w x A c); the frame is
+        the mean-axis frame, so the centre of mass stays at c."""
+        r = self.rows_flex
+        ep, ept, eptt = q[r, 3:], qt[r, 3:], qtt[r, 3:]
+        A = rotation_from_ep(ep)
+        arm = A @ self.flex_com
+        w = omega_global(ep, ept)
+        alpha = np.einsum("nij,nj->ni", A, omega_body(ep, eptt))  # G-bar theta'' (Gb' theta' = 0)
+        q[r, :3] += arm
+        qt[r, :3] += _cross(w, arm)
+        qtt[r, :3] += _cross(alpha, arm) + _cross(w, _cross(w, arm))
 
     def body_states(self, predict: float = 0.0, coords: tuple | None = None) -> BodyStates:
         """The states of every moving body from ``coords`` (``current_coordinates()``, read
@@ -100,6 +135,15 @@ class Runner:
         self.timing["contact"] += t1 - t0
         forces = np.concatenate([cf.link_force, cf.wheel_force])
         torques = np.concatenate([cf.link_torque, cf.wheel_torque])
+        if len(self.rows_flex):  # at the rigid node: the moment about the frame origin
+            c = self.cols_flex
+            A = s.A[self.rows_links[c]]
+            torques[c] += _cross(A @ self.flex_com, cf.link_force[c])
+            self.modal_force = contact_modal_forces(self.veh.flex, A, cf.per_kind[:, c],
+                                                    cf.moments[:, c])
+            for loads, Q in zip(self.modal_loads, self.modal_force.tolist()):
+                for ld, value in zip(loads, Q):
+                    self.mbs.SetLoadParameter(ld, "load", value)
         loaded = np.any(forces != 0, 1) | np.any(torques != 0, 1)
         # a load that was zero and stays zero is not set again
         for i in np.flatnonzero(loaded | self._loaded).tolist():

@@ -13,10 +13,11 @@ import math
 
 import numpy as np
 
-from trackchain.io.schema import RunInfo, RunRecord, build, datasets
+from trackchain.io.schema import FlexibleRecord, RunInfo, RunRecord, build, datasets
 from trackchain.kinematics import omega_body, rotation_from_ep
 from trackchain.model.contact import ContactForces, application_points
 from trackchain.model.coupling import Runner
+from trackchain.model.flexible import named_stresses
 from trackchain.topology import CONTACT_KINDS, SIDES
 
 
@@ -61,6 +62,14 @@ class Recorder:
                                               (ob["rotationMarker0"], ob["rotationMarker1"]))):
                 m = mbs.GetMarker(mk)
                 out[f"body{k}"].append(body_of[int(m["bodyNumber"])])
+                if m["markerType"] == "SuperElementRigid":  # a flexible link's bore
+                    flex = self.r.veh.flex
+                    nodes = flex.fe.mesh.nodes[np.asarray(m["meshNodeNumbers"], int)]
+                    point = np.asarray(m["weightingFactors"]) @ nodes + np.asarray(
+                        m["offset"], float)
+                    out[f"u{k}"].append(point - flex.center_of_mass)
+                    out[f"H{k}"].append(np.asarray(rot, float))
+                    continue
                 out[f"u{k}"].append(np.asarray(m["localPosition"], float))
                 out[f"H{k}"].append(np.asarray(m["localHT"])[:3, :3] @ np.asarray(rot))
         shapes = {"body0": (0,), "body1": (0,), "u0": (0, 3), "u1": (0, 3), "H0": (0, 3, 3),
@@ -148,3 +157,38 @@ class Recorder:
                 arrays[name] = self._stacked(name, tuple(sizes.get(d, d)
                                                          for d in spec.shape[1:]))
         return build(RunRecord, arrays, info)
+
+
+class FlexibleRecorder:
+    """The flexible links' reduced coordinates and contact modal forces at every step of a
+    :class:`Runner` with flexible links; their named elements' stresses are computed from
+    them for all steps at once (:meth:`to_record`)."""
+
+    def __init__(self, runner: Runner) -> None:
+        self.r = runner
+        self.t: list[float] = []
+        self.q: list[np.ndarray] = []
+        self.Q: list[np.ndarray] = []
+
+    def record(self, t: float) -> None:
+        """Record the coordinates the runner read last (the state labelled ``t`` s) and the
+        contact modal forces of the step that ended at it."""
+        self.t.append(t)
+        self.q.append(self.r.modal.copy())
+        self.Q.append(self.r.modal_force.copy())
+
+    def to_record(self) -> FlexibleRecord:
+        flex = self.r.veh.flex
+        shape = (len(self.r.flex_links), flex.n_modes)
+        q = np.stack(self.q) if self.q else np.zeros((0,) + shape)
+        Q = np.stack(self.Q) if self.Q else np.zeros((0,) + shape)
+        P = flex.free_projection()
+        return FlexibleRecord(
+            time=np.array(self.t, float), link_number=np.array(self.r.flex_links, int),
+            frequencies_hz=flex.basis.frequencies_hz, damping_ratio=flex.basis.zeta,
+            modal_coordinates=q, free_projection=P,
+            free_modal_coordinates=np.einsum("fm,tlm->tlf", P, q),
+            contact_modal_force=Q, bore_displacement_modes=flex.bore_displacement_modes(),
+            pick_names=np.array(flex.picks),
+            pick_elements=flex.pick_elements, stress_modes_named=flex.stress_named,
+            stress_named=named_stresses(flex, q).astype(np.float32))

@@ -19,7 +19,7 @@ import trackchain
 from trackchain.io.schema import RunInfo, RunRecord
 from trackchain.model.assembly import exudyn_version, set_drive
 from trackchain.model.coupling import Runner
-from trackchain.model.recorder import Recorder
+from trackchain.model.recorder import FlexibleRecorder, Recorder
 from trackchain.model.solver import simulation_settings, solve
 from trackchain.params import Params, with_changes
 
@@ -83,6 +83,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
     rec = Recorder(r)
     chosen = r.topology.parse_links(sim.record_links, "simulation.record_links")
     every = Recorder(r, chosen) if chosen else None  # the analysed links, every step
+    flex = FlexibleRecorder(r) if r.flex_links else None  # modal coordinates, every step
     state = {"done": 0, "fail": ""}  # steps completed; the state is at done * h
     bar = None
     if progress:
@@ -98,6 +99,8 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
         t1 = time.perf_counter()
         if every is not None:
             every.record(k * h, coords, r.applied, None)
+        if flex is not None:
+            flex.record(k * h)
         r.timing["record"] += t1 - t0
         r.timing["every_step"] += time.perf_counter() - t1
 
@@ -143,7 +146,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
     props = r.veh.link_props
     info = RunInfo(run_id=uuid.uuid4().hex, completed=ok, message=message,
                    trackchain_version=trackchain.__version__, exudyn_version=exudyn_version(),
-                   links="rigid", dt=h, output_dt=sim.output_dt, link_mass_kg=props.mass,
+                   links=r.veh.links_model, dt=h, output_dt=sim.output_dt, link_mass_kg=props.mass,
                    link_center_of_mass_m=props.center_of_mass, link_inertia_kgm2=props.inertia,
                    params=params)
     t1 = time.perf_counter()  # the records' derived datasets count as recording time
@@ -151,6 +154,8 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
     t2 = time.perf_counter()
     if every is not None:
         record = dataclasses.replace(record, every_step=every.to_record(info))
+    if flex is not None:
+        record = dataclasses.replace(record, flexible=flex.to_record())
     t3 = time.perf_counter()
     r.timing["record"] += t2 - t1
     r.timing["every_step"] += t3 - t2

@@ -289,6 +289,41 @@ def summary(post: LinkPost) -> dict:
     return out
 
 
+def coupled_summary(rec: RunRecord, decoupled: dict) -> dict | None:
+    """The coupled stresses of an ffrf run's link beside the decoupled ones (``decoupled``:
+    :func:`summary` of the same link), for postproc_summary.json; None if the link is rigid.
+
+    Per named element: the peak of the paper's measure from the coupled run's coordinates
+    with the whole basis (``peak_coupled_Pa``) and with their free-free projection only
+    (``peak_coupled_free_free_Pa``: the decoupled route's modes, so that the difference to
+    ``peak_decoupled_dynamic_Pa`` is the coupling, not the basis), and the ratios."""
+    fx, link = rec.flexible, int(decoupled["link"])
+    if fx is None or link not in fx.link_number.tolist():
+        return None
+    i = fx.link_number.tolist().index(link)
+    n_free = fx.free_projection.shape[0]
+    q = fx.modal_coordinates[:, i]
+    S = fx.stress_modes_named
+    full = np.einsum("tm,mpc->tpc", q, S)
+    free = np.einsum("tf,fpc->tpc", fx.free_modal_coordinates[:, i], S[:n_free])
+    out = {"link": link, "basis": rec.params.links.basis, "modes": int(S.shape[0]),
+           "free_modes": n_free, "elements": {}}
+    for j, name in enumerate(str(x) for x in fx.pick_names):
+        measure = paper_measure(name)
+        d = decoupled["elements"][name]
+        peak, peak_free = float(measure(full[:, j]).max()), float(measure(free[:, j]).max())
+        out["elements"][name] = {
+            "measure": measure.__name__, "peak_coupled_Pa": peak,
+            "time_of_peak_s": float(fx.time[int(measure(full[:, j]).argmax())]),
+            "peak_coupled_free_free_Pa": peak_free,
+            "peak_decoupled_dynamic_Pa": d["peak_dynamic_Pa"],
+            "peak_static_Pa": d["peak_static_Pa"],
+            "ratio_coupled_decoupled": peak / d["peak_dynamic_Pa"],
+            "ratio_coupled_free_free_decoupled": peak_free / d["peak_dynamic_Pa"],
+            "ratio_coupled_static": peak / d["peak_static_Pa"]}
+    return out
+
+
 def snapshot_summary(post: LinkPost) -> dict:
     """The static snapshots' instants, forces and peak von Mises (postproc_summary.json)."""
     return {kind: {"time_s": float(post.time[i]), "force_N": float(np.linalg.norm(F)),

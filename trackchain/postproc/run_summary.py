@@ -10,7 +10,9 @@ from trackchain.topology import CHASSIS, SIDES
 
 
 def joint_residual(rec: RunRecord) -> np.ndarray:
-    """Largest pin-position mismatch of the link joints at each record (n,), m."""
+    """Largest pin-position mismatch of the link joints at each record (n,), m. A flexible
+    link's pin follows its bore's joint marker: the rigid frame's point moved by the bore's
+    mean elastic displacement (``flexible/bore_displacement_modes`` times the coordinates)."""
     p = rec.params.link.geometry.pitch
     com = np.asarray(rec.info.link_center_of_mass_m)
     top = rec.topology
@@ -19,8 +21,19 @@ def joint_residual(rec: RunRecord) -> np.ndarray:
     A = rotation_from_ep(rec.bodies.euler_parameters[:, i])
     B = rotation_from_ep(rec.bodies.euler_parameters[:, j])
     R = rec.bodies.position
-    front = R[:, i] + A @ (np.array([p / 2, 0, 0]) - com)
-    rear = R[:, j] + B @ (np.array([-p / 2, 0, 0]) - com)
+    u_front = np.broadcast_to(np.array([p / 2, 0, 0]) - com, A.shape[:-1]).copy()
+    u_rear = np.broadcast_to(np.array([-p / 2, 0, 0]) - com, B.shape[:-1]).copy()
+    fx = rec.flexible
+    if fx is not None and len(rec.time):
+        q = fx.modal_coordinates[::round(rec.info.output_dt / rec.info.dt)][:len(rec.time)]
+        d = np.einsum("tfm,bmi->btfi", q, fx.bore_displacement_modes)  # (2, n, F, 3)
+        number = rec.bodies.number
+        for f, link in enumerate(fx.link_number.tolist()):
+            for u, rows, b in ((u_front, i, 1), (u_rear, j, 0)):
+                hit = np.flatnonzero(number[rows] == link)
+                u[:, hit] += d[b, :, f][:, None]
+    front = R[:, i] + np.einsum("tjab,tjb->tja", A, u_front)
+    rear = R[:, j] + np.einsum("tjab,tjb->tja", B, u_rear)
     return np.linalg.norm(front - rear, axis=-1).max(axis=1, initial=0.0)
 
 
