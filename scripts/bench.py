@@ -161,6 +161,55 @@ def bench_postproc(n_steps: int = 3500, n_links: int = 84, n_modes: int = 10) ->
             "n_elements": int(sm.shape[1])}
 
 
+def _timed_run(params, t_end: float) -> dict:
+    """One vehicle run of ``t_end`` s: wall seconds and their parts."""
+    from trackchain.model.simulate import run
+
+    res = run(params, t_end=t_end, progress=False)
+    w = res.wall_split()
+    return {"completed": res.completed, "steps": res.steps,
+            **{k: round(v, 3) for k, v in w.items()},
+            "wall_s_per_simulated_s": round(w["wall_s"] / t_end, 2)}
+
+
+def bench_flexible(t_end: float) -> dict:
+    """Rigid, links 45-55 flexible and all 84 flexible, measured in one process over the
+    same ``t_end`` s from rest, and where the flexible links' time goes: interface nodes per
+    bore marker (8, 16, 32) and modes per link (basis free-free: 10, with attachment modes:
+    20) for links 45-55."""
+    from trackchain.params import with_changes
+
+    p = load_params()
+    ffrf = {"links__model": "ffrf"}
+    cases = {"rigid": p,
+             "flexible_45_55": with_changes(p, **ffrf, links__flexible="45-55"),
+             "flexible_all": with_changes(p, **ffrf, links__flexible="all")}
+    for n in (8, 32):
+        cases[f"flexible_45_55_interface_{n}"] = with_changes(
+            p, **ffrf, links__flexible="45-55", links__interface_nodes=n)
+    cases["flexible_45_55_free_free_basis"] = with_changes(
+        p, **ffrf, links__flexible="45-55", links__basis="free-free")
+    out = {"t_end_s": t_end, "dt_s": p.simulation.dt,
+           "default_basis": p.links.basis, "default_interface_nodes": p.links.interface_nodes,
+           "runs": {}}
+    for name, params in cases.items():
+        out["runs"][name] = r = _timed_run(params, t_end)
+        n_flex = len(params.flexible_links())
+        if n_flex:
+            rigid = out["runs"]["rigid"]
+            r["wall_ratio_to_rigid"] = round(r["wall_s"] / rigid["wall_s"], 2)
+            r["flexible_links"] = n_flex
+            r["modes_per_link"] = 10 + (10 if params.links.basis != "free-free" else 0)
+            r["interface_nodes"] = params.links.interface_nodes
+            # extra wall time per flexible link and step, ms
+            r["extra_ms_per_link_step"] = round(
+                1e3 * (r["wall_s"] - rigid["wall_s"]) / (n_flex * max(r["steps"], 1)), 4)
+        print(name, json.dumps(r), flush=True)
+    full = out["runs"]["flexible_all"]
+    out["all_flexible_3_5s_estimate_min"] = round(full["wall_s_per_simulated_s"] * 3.5 / 60, 1)
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=HelpFormatter)
@@ -172,6 +221,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                     help="simulated seconds of the vehicle benchmark (0: skip it)")
     ap.add_argument("--halving-t-end", type=float, default=0.5,
                     help="simulated seconds of the step-halving check")
+    ap.add_argument("--flexible-t-end", type=float, default=0.0,
+                    help="simulated seconds of the rigid / flexible comparison (0: skip it)")
     ap.add_argument("--postproc-steps", type=int, default=0,
                     help="output steps of the post-processing benchmark (0: skip; 3500 = the "
                     "paper case)")
@@ -188,6 +239,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         data["vehicle"] = bench_vehicle(args.vehicle_t_end, args.halving_t_end)
         print(json.dumps({k: v for k, v in data["vehicle"].items() if k != "step_halving"},
                          indent=2))
+    if args.flexible_t_end > 0:
+        data["flexible"] = bench_flexible(args.flexible_t_end)
     if args.postproc_steps > 0:
         data["postproc"] = bench_postproc(args.postproc_steps)
         print(json.dumps(data["postproc"], indent=2))

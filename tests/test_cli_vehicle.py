@@ -20,9 +20,35 @@ def test_info_json(capsys):
     assert c["ode2_coordinates"] == 735
 
 
-def test_info_refuses_ffrf(capsys):
-    assert main(["info", "--links", "ffrf"]) == 2
-    assert "links = 'ffrf'" in capsys.readouterr().err
+def test_info_ffrf_counts(capsys):
+    """docs/cli.md: the paper's counts stay, the elastic coordinates are added."""
+    assert main(["info", "--json", "--flexible", "45-55"]) == 0
+    c = json.loads(capsys.readouterr().out)
+    for key, value in {"bodies": 106, "revolute_joints": 102, "constraint_equations": 510,
+                       "links": "ffrf", "flexible_links": 11, "modes_per_flexible_link": 20,
+                       "elastic_coordinates": 220}.items():
+        assert c[key] == value
+    assert c["ode2_coordinates"] == 735 + 220
+    assert c["dof"] == 120 + 220
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--flexible", "200"], "links.flexible = '200'"),
+    (["--flexible", "55-45"], "links.flexible = '55-45'"),
+    (["--flexible", ""], "links.flexible = ''"),
+    (["--links", "rigid", "--flexible", "50"], "needs links = 'ffrf'"),
+    (["--links", "lumped"], "invalid choice"),
+])
+def test_info_refuses_bad_flexible_links(capsys, argv, message):
+    with pytest.raises(SystemExit) if "lumped" in argv else _no_raise():
+        assert main(["info", *argv]) == 2
+    assert message in capsys.readouterr().err
+
+
+def _no_raise():
+    import contextlib
+
+    return contextlib.nullcontext()
 
 
 @pytest.fixture(scope="module")

@@ -88,3 +88,36 @@ def test_docs_results_md_is_generated_from_the_schema(tmp_path):
             assert f"| `{path}` |" in committed
         for _, name, _ in attribute_names(cls):
             assert f"| `{name}` |" in committed
+
+
+def test_bench_flexible_small(tmp_path):
+    out = tmp_path / "bench.json"
+    assert load("bench").main(["--meshes", "--flexible-t-end", "0.005", "--out",
+                               str(out)]) == 0
+    f = json.loads(out.read_text())["flexible"]
+    runs = f["runs"]
+    assert {"rigid", "flexible_45_55", "flexible_all"} <= set(runs)
+    assert runs["flexible_all"]["flexible_links"] == 84
+    assert runs["flexible_45_55_free_free_basis"]["modes_per_link"] == 10
+    assert all(r["completed"] for r in runs.values())
+
+
+def test_compare_coupled_small(tmp_path):
+    """The comparison runs, writes its JSON and figure; its baseline differs from the
+    decoupled run far less than the coupled run does (nothing but numerics changed)."""
+    out = tmp_path / "cmp"
+    assert load("compare_coupled").main(["--t-end", "0.02", "--out", str(out),
+                                         "--no-progress"]) == 0
+    c = json.loads((out / "compare.json").read_text())
+    assert (out / "compare.png").stat().st_size > 0
+    cpl, base = c["coupled_vs_decoupled"], c["baseline_vs_decoupled"]
+    assert cpl["coupled"] and not base["coupled"]
+    assert set(cpl["elements"]) == {"element_865_pin_region", "element_834_shoe_plate",
+                                    "element_1354_max_shear"}
+    assert base["link_trajectory"]["max_diff_m"] < cpl["link_trajectory"]["max_diff_m"]
+
+
+def test_compare_coupled_refuses_a_rigid_link(tmp_path, capsys):
+    assert load("compare_coupled").main(["--link", "60", "--out", str(tmp_path),
+                                         "--no-progress"]) == 2
+    assert "link = 60" in capsys.readouterr().err

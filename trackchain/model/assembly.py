@@ -243,13 +243,11 @@ def _flexible_pin_joint(veh: Vehicle, joint: int, pin: np.ndarray) -> int:
     import exudyn.itemInterface as ei
 
     mbs, AJ = veh.mbs, _pin_joint_frame()
-    markers, rots = [], []
+    markers = []
     for b, bore in ((joint, "front_bore"), (joint + 1, "rear_bore")):
         A = veh.layout_rotation(b)
         if b in veh.flexible:
-            m, _ = bore_marker(mbs, veh.flex, veh.bodies[b], bore)
-            markers.append(m)
-            rots.append(A.T @ AJ)
+            markers.append(bore_marker(mbs, veh.flex, veh.bodies[b], bore, A.T @ AJ)[0])
         else:
             com = mbs.GetNodeOutput(veh.nodes[b], exu.OutputVariableType.Position,
                                     configuration=exu.ConfigurationType.Reference)
@@ -257,10 +255,8 @@ def _flexible_pin_joint(veh: Vehicle, joint: int, pin: np.ndarray) -> int:
             markers.append(mbs.AddMarker(ei.MarkerBodyRigid(
                 bodyNumber=veh.bodies[b], localHT=exu.HT(rotation=A.T @ AJ,
                                                           translation=local))))
-            rots.append(np.eye(3))
     return mbs.AddObject(ei.ObjectJointRevoluteZ(
-        markerNumbers=markers, rotationMarker0=rots[0].tolist(),
-        rotationMarker1=rots[1].tolist(), visualization=ei.VRevoluteJointZ(show=False)))
+        markerNumbers=markers, visualization=ei.VRevoluteJointZ(show=False)))
 
 
 def _add_cut_joints(veh: Vehicle) -> None:

@@ -128,17 +128,22 @@ def bore_point(model: FlexibleLinkModel, bore: str) -> np.ndarray:
     return np.array([0.5 * (p[:, 0].min() + p[:, 0].max()), 0.0, 0.0])
 
 
-def bore_marker(mbs, model: FlexibleLinkModel, body: int, bore: str) -> tuple[int, np.ndarray]:
+def bore_marker(mbs, model: FlexibleLinkModel, body: int, bore: str,
+                rotation: np.ndarray | None = None) -> tuple[int, np.ndarray]:
     """A ``MarkerSuperElementRigid`` at the centre of ``bore`` averaging its interface nodes
-    (equal weights), axes those of the link frame; (marker, its point (3,) m link frame)."""
+    (equal weights), its axes those of the link frame turned by ``rotation`` (3, 3) (columns:
+    the marker axes in the link frame; default identity); (marker, its point (3,) m link
+    frame)."""
+    import exudyn as exu
     import exudyn.itemInterface as ei
 
     idx = model.basis.interface[bore]
     point = bore_point(model, bore)
     offset = point - model.fe.mesh.nodes[idx].mean(0)
+    rot = np.eye(3) if rotation is None else np.asarray(rotation, float)
     m = mbs.AddMarker(ei.MarkerSuperElementRigid(
-        bodyNumber=body, offset=offset.tolist(), meshNodeNumbers=[int(i) for i in idx],
-        weightingFactors=[1.0 / len(idx)] * len(idx)))
+        bodyNumber=body, localHT=exu.HT(rotation=rot, translation=offset),
+        meshNodeNumbers=[int(i) for i in idx], weightingFactors=[1.0 / len(idx)] * len(idx)))
     return m, point
 
 

@@ -65,10 +65,10 @@ class Recorder:
                 if m["markerType"] == "SuperElementRigid":  # a flexible link's bore
                     flex = self.r.veh.flex
                     nodes = flex.fe.mesh.nodes[np.asarray(m["meshNodeNumbers"], int)]
-                    point = np.asarray(m["weightingFactors"]) @ nodes + np.asarray(
-                        m["offset"], float)
+                    HT = np.asarray(m["localHT"], float)
+                    point = np.asarray(m["weightingFactors"]) @ nodes + HT[:3, 3]
                     out[f"u{k}"].append(point - flex.center_of_mass)
-                    out[f"H{k}"].append(np.asarray(rot, float))
+                    out[f"H{k}"].append(HT[:3, :3] @ np.asarray(rot, float))
                     continue
                 out[f"u{k}"].append(np.asarray(m["localPosition"], float))
                 out[f"H{k}"].append(np.asarray(m["localHT"])[:3, :3] @ np.asarray(rot))
