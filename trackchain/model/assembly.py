@@ -17,7 +17,6 @@ import numpy as np
 
 from trackchain.fe_link.link import MassProperties, link_mesh, mass_properties
 from trackchain.kinematics import GRAVITY
-from trackchain.model.layout import Layout, build_layout
 from trackchain.model.flexible import (
     FlexibleBody,
     FlexibleLinkModel,
@@ -27,6 +26,7 @@ from trackchain.model.flexible import (
     flexible_link_model,
     pin_end_marker,
 )
+from trackchain.model.layout import Layout, build_layout
 from trackchain.params import Params
 from trackchain.topology import CHASSIS, GROUND, SIDES, Topology
 
@@ -264,7 +264,7 @@ def _add_cut_joints(veh: Vehicle) -> None:
     import exudyn.itemInterface as ei
 
     cj, mbs = veh.params.cut_joint, veh.mbs
-    p, com = veh.params.link.geometry.pitch, veh.link_props.center_of_mass
+    p = veh.params.link.geometry.pitch
     for side in SIDES:
         last, first = veh.topology.cut_joint(side)
         objs = []
