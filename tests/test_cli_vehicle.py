@@ -25,11 +25,11 @@ def test_info_ffrf_counts(capsys):
     assert main(["info", "--json", "--flexible", "45-55"]) == 0
     c = json.loads(capsys.readouterr().out)
     for key, value in {"bodies": 106, "revolute_joints": 102, "constraint_equations": 510,
-                       "links": "ffrf", "flexible_links": 11, "modes_per_flexible_link": 20,
-                       "elastic_coordinates": 220}.items():
+                       "links": "ffrf", "flexible_links": 11, "modes_per_flexible_link": 22,
+                       "elastic_coordinates": 242}.items():
         assert c[key] == value
-    assert c["ode2_coordinates"] == 735 + 220
-    assert c["dof"] == 120 + 220
+    assert c["ode2_coordinates"] == 735 + 242
+    assert c["dof"] == 120 + 242
 
 
 @pytest.mark.parametrize("argv, message", [

@@ -61,15 +61,16 @@ def test_damping_is_table_two_and_attachment_vectors_take_its_largest(bases):
 
     assert np.allclose(b.zeta[:6], modal_damping_ratios(6))
     assert np.allclose(b.zeta[6:], modal_damping_ratios(10).max())
-    assert b.n_modes == 6 + 5 * len(BORES)
+    assert b.n_modes == 6 + 6 * len(BORES)
 
 
 def test_attachment_modes_span_the_static_response_to_a_bore_load(fe, bases):
-    """A self-equilibrated static load at the front bore (its wrench balanced by inertia
-    relief): the attachment basis reproduces the full FE deformation exactly (it is in the
-    span); the free-free basis alone misses most of it."""
+    """A static load on the front bore's interface nodes (the joint marker's), balanced by
+    inertia relief: the attachment basis reproduces the full FE deformation exactly (it is
+    in the span); the free-free basis alone misses most of it (measured 35 % of the strain
+    energy norm)."""
     nodes = fe.mesh.nodes
-    f = wrench_loads(nodes, np.asarray(fe.mesh.node_sets["front_bore"]))[:, 1] * 1e4  # 10 kN y
+    f = wrench_loads(nodes, bases["free-free"].interface["front_bore"], 6)[:, 1] * 1e4  # 10 kN y
     u = attachment_modes(fe.K, fe.M, nodes, f[:, None])[:, 0]
     energy = u @ (fe.K @ u)
     for kind, worst in (("free-free+attachment", 1e-8), ("free-free", 0.3)):

@@ -43,7 +43,7 @@ def test_ffrf_run_writes_the_rigid_datasets_and_its_flexible_group(runs, tmp_pat
     fx = back.flexible
     n_steps = round(T_END / ffrf.info.dt) + 1
     assert fx.link_number.tolist() == list(range(45, 56)) + [66]
-    assert fx.modal_coordinates.shape == (n_steps, 12, 20)
+    assert fx.modal_coordinates.shape == (n_steps, 12, 22)
     assert np.allclose(fx.time, np.arange(n_steps) * ffrf.info.dt)
     # the named stresses are the coordinates times the stress modes (float32 storage)
     s = np.einsum("tlm,mpc->tlpc", fx.modal_coordinates, fx.stress_modes_named)

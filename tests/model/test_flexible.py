@@ -18,20 +18,17 @@ References, one per test:
 
 from __future__ import annotations
 
-import dataclasses
 from functools import cache
 
 import numpy as np
 import pytest
-import scipy.linalg as la
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.integrate import solve_ivp
 from scipy.spatial.transform import Rotation
 
 from trackchain.fe_link.link import link_modes
-from trackchain.fe_link.reduced import BORES, attachment_modes, basis_stress_modes, rigid_modes
-from trackchain.fe_link.reduced import wrench_loads as bore_wrench_loads
+from trackchain.fe_link.reduced import rigid_modes
 from trackchain.fe_link.stress import element_stresses, von_mises
 from trackchain.kinematics import GRAVITY
 from trackchain.model.flexible import (
@@ -187,7 +184,7 @@ def _flexible_pendulum(model: FlexibleLinkModel):
     Omega^-2 J^T F0, J the bore marker's modal Jacobian; gravity and the rigid-body inertia
     do not load a mean-axis basis), the frame placed so that the bore marker starts on the
     pivot with the ground's axes. Released undeformed instead, the sudden load excites the
-    elastic modes, whose reaction oscillation (32 % of the reaction at E = steel) does not
+    elastic modes, whose reaction oscillation (~30 % of the reaction at E = steel) does not
     shrink with E. Returns (t, frame angle, force of the joint on the link (n, 3))."""
     import exudyn.itemInterface as ei
 
@@ -216,9 +213,11 @@ def _flexible_pendulum(model: FlexibleLinkModel):
 
 def test_rigid_pendulum_reference_against_the_ode():
     """The rigid reference of the next test: the Exudyn rigid pendulum against the pendulum
-    ODE I_O phi'' = (r(phi) x m g)_z integrated with scipy (rtol 1e-11), and its joint force
-    against m (a_com - g). Generalized-alpha (rho 0.8, h = 0.2 ms) is second order: measured
-    3e-8 rad in the angle and 5e-8 relative in the force; asserted 1e-6."""
+    ODE I_O phi'' = (r(phi) x m g)_z integrated with scipy (DOP853, rtol 1e-11), and its
+    joint force against m (a_com - g). Generalized-alpha is second order: its phase error
+    after a time T is about (omega h)^2 omega T (omega = sqrt(m g d / I_O) = 8.4 rad/s), here
+    4.8e-6; measured 1.1e-6 rad in the angle (2.8e-7 at half the step) and 1.2e-6 relative in
+    the force (6.8e-7 at half the step); both asserted below that estimate."""
     model = _model()
     t, phi, F = _rigid_pendulum(model)
     m, r, I_O = _pivot_arm(model.fe, bore_point(model, "rear_bore"))
@@ -237,22 +236,25 @@ def test_rigid_pendulum_reference_against_the_ode():
     ez = np.array([0.0, 0.0, 1.0])
     a_com = alpha[:, None] * np.cross(ez, rg) - w[:, None] ** 2 * rg
     F_ref = m * (a_com - GRAVITY)
-    assert np.abs(phi - phi_ref).max() < 1e-6
-    assert np.abs(F - F_ref).max() < 1e-6 * np.abs(F_ref).max()
+    omega = np.sqrt(m * np.linalg.norm(GRAVITY) * np.linalg.norm(r[:2]) / I_O)
+    bound = (omega * H_SWING) ** 2 * omega * T_SWING
+    assert np.abs(phi - phi_ref).max() < bound
+    assert np.abs(F - F_ref).max() < bound * np.abs(F_ref).max()
 
 
 def test_flexible_pendulum_tends_to_rigid_like_one_over_E():
     """Difference of the flexible pendulum from the rigid one, in the frame angle at 0.2 s
     (released horizontal, ~70 degrees swung) and in the joint force (largest over all steps,
     relative), for E = 0.01, 0.1 and 1 times steel. Linear elasticity makes it first order in
-    the deformation, i.e. ~ 1/E: measured log-log slopes -1.000 (angle) and -0.99 (force);
+    the deformation, i.e. ~ 1/E: measured log-log slopes -1.003 (angle) and -0.972 (force);
     asserted within +-0.05, the band the two known departures allow: the O(1/E^2) terms
-    (deformation / arm ~ 1e-3 at the softest) and the comparison's numerical floor (~3e-7 in
-    the force whatever h or the Newton tolerance, seen at E = 100 and 1000 times steel,
-    which is why the range stops at steel: 4 % of its 8e-6 difference, 0.01 on the slope).
+    (deformation / arm ~ 2e-3 at the softest) and the comparison's numerical floor, ~9e-7 in
+    the force whatever h (0.05-0.2 ms) or the Newton tolerance (measured at E = 1000 times
+    steel; it is why the range stops at steel: 10 % of steel's 9.2e-6, <= 0.02 on the slope).
     The steel link must be within the quasi-static bound of its pin-to-centre-of-mass sag,
-    (F_max / m) / (omega_1^2 d) = 1.9e-5 (rad and relative force); measured 3.0e-6 rad and
-    8.3e-6."""
+    (F_max / m) / (omega_1^2 d) = 1.9e-5 (rad and relative force); measured 2.9e-6 rad and
+    9.2e-6. (With 1, 10, 100 times steel the two stiffer runs sit at that floor: measured
+    force differences 8.3e-6, 1.4e-6, 6.8e-7, which measures the floor, not the rate.)"""
     factors = np.array([0.01, 0.1, 1.0])
     t, phi_r, F_r = _rigid_pendulum(_model(e_factor=1.0))
     d_angle, d_force = [], []
@@ -358,30 +360,23 @@ def _static_errors(model: FlexibleLinkModel, direction: str) -> tuple[float, flo
             float(np.abs(vm / vm_ref - 1).max()))
 
 
-PIN_AXIS_MOMENT = pytest.mark.xfail(strict=True, reason=(
-    "a clamp passes the moment about the pin axis z (F_y x pitch); the attachment modes cover "
-    "only the five wrenches of a pin joint (errors 77 % in displacement, > 80 % in stress)"))
-INTERFACE_SUBSET = pytest.mark.xfail(strict=True, reason=(
-    "reduced_basis builds the attachment modes from wrenches on the whole bore node set, the "
-    "markers load and hold only the interface_nodes subset (x: 8 %, 13 %; z: 3 %, 13 %)"))
-
-
-@pytest.mark.parametrize("direction, interface_nodes", [
-    ("x", 1000), ("z", 1000),
-    pytest.param("y", 1000, marks=PIN_AXIS_MOMENT),
-    pytest.param("x", 16, marks=INTERFACE_SUBSET),
-    pytest.param("z", 16, marks=INTERFACE_SUBSET),
-], ids=["x-whole-bores", "z-whole-bores", "y-whole-bores", "x-16-nodes", "z-16-nodes"])
+@pytest.mark.parametrize("direction", ["x", "y", "z"])
+@pytest.mark.parametrize("interface_nodes", [16, 1000], ids=["16-nodes", "whole-bores"])
 def test_clamped_link_static_against_full_fe(direction, interface_nodes):
     """Front bore marker displacement and von Mises of the named elements of the link clamped
     at its rear bore marker and loaded by 10 kN at its front bore marker, reduced model
     (free-free+attachment) against the full FE model with the same boundary conditions:
-    within 2 %. With whole bores as interface (interface_nodes >= the bores' node counts, so
-    that the markers load the nodes the attachment modes were computed for) the joint loads
-    are in the span and the result is exact up to the static solver's geometric
-    nonlinearity: measured 5e-5 (x), 1.3e-4 (z) in displacement, <= 1e-4 / 7e-4 in stress.
-    The free-free basis alone is much worse (the justification of the attachment modes):
-    measured 26 % / 90 % (x) in displacement / stress; asserted > 10 % in one of them."""
+    within 2 % (the issue). The attachment modes come from the six unit wrenches spread on
+    the markers' own interface nodes, so the joint loads are in the span and the result is
+    exact up to the static solver's geometric nonlinearity: measured (2026-12-16, coarse
+    mesh) 3.1e-4 / 3.9e-5 (x), 6.1e-4 / 7.6e-5 (y: the clamp passes the moment about the pin
+    axis, the sixth wrench), 1.6e-3 / 2.4e-4 (z) in displacement / stress with 16 interface
+    nodes, 2.5e-4 - 6.7e-4 with whole bores (interface_nodes above the bores' node counts).
+    Built on the whole bore sets while the markers held 16 nodes, the attachment modes
+    missed by 3-18 %, and without the sixth wrench y missed by 77 % (fixed 2026-12-16). The
+    free-free basis alone is much worse (the justification of the attachment modes):
+    measured 18-98 % in displacement, 79-94 % in stress; asserted > 10 % and > 50 times the
+    attachment basis's error."""
     model = _model(interface_nodes=interface_nodes)
     err_d, err_s = _static_errors(model, direction)
     assert err_d < 0.02 and err_s < 0.02, (err_d, err_s)
@@ -390,53 +385,13 @@ def test_clamped_link_static_against_full_fe(direction, interface_nodes):
     assert max(ff_d, ff_s) > 0.10 and max(ff_d, ff_s) > 50 * max(err_d, err_s), (ff_d, ff_s)
 
 
-def _interface_attachment_model(model: FlexibleLinkModel, n_wrenches: int) -> FlexibleLinkModel:
-    """``model`` with its attachment modes rebuilt from ``n_wrenches`` unit wrenches (6: with
-    the moment about the pin axis) spread on each bore's interface subset (the nodes the
-    markers load and hold) instead of the whole bore node set; otherwise as reduced_basis."""
-    from exudyn.FEM import FEMinterface, ObjectFFRFreducedOrderInterface
-
-    fe, b = model.fe, model.basis
-    nodes = fe.mesh.nodes
-    loads = np.hstack([bore_wrench_loads(nodes, b.interface[bore], n_wrenches)
-                       for bore in BORES])
-    att = attachment_modes(fe.K, fe.M, nodes, loads)
-    att /= np.sqrt(np.einsum("ij,ij->j", att, fe.M @ att))
-    V = np.hstack([b.free_shapes, att])
-    Kr, Mr = V.T @ (fe.K @ V), V.T @ (fe.M @ V)
-    lam, X = la.eigh(0.5 * (Kr + Kr.T), 0.5 * (Mr + Mr.T))
-    Phi = np.ascontiguousarray(V @ X)
-    zeta = np.full(Phi.shape[1], b.zeta.max())
-    zeta[: b.n_free] = b.zeta[: b.n_free]
-    basis = dataclasses.replace(b, Phi=Phi, omega=np.sqrt(np.maximum(lam, 0.0)), zeta=zeta)
-    fem = FEMinterface()
-    fem.nodes = {"Position": np.array(nodes, float)}
-    fem.elements = [{"Name": "link", "Hex8": np.array(fe.mesh.hexes, int)}]
-    fem.massMatrix, fem.stiffnessMatrix = fe.M.tocsr(), fe.K.tocsr()
-    fem.modeBasis = {"matrix": Phi, "type": "NormalModes"}
-    fem.eigenValues = basis.omega**2
-    return dataclasses.replace(model, basis=basis, cms=ObjectFFRFreducedOrderInterface(fem),
-                               stress_named=basis_stress_modes(fe, basis, model.pick_elements))
-
-
-@pytest.mark.parametrize("direction", ["x", "y", "z"])
-def test_attachment_modes_of_the_interface_wrenches_reach_full_fe(direction):
-    """Why the two xfails above fail: with attachment modes of all six unit wrenches spread on
-    the 16-node interface subsets (the proposed fix of reduced_basis), every direction is
-    within 2 % of the full FE model at the default interface_nodes: measured <= 1.5e-3
-    (displacement), <= 5e-4 (stress)."""
-    model = _interface_attachment_model(_model(interface_nodes=16), 6)
-    err_d, err_s = _static_errors(model, direction)
-    assert err_d < 0.02 and err_s < 0.02, (err_d, err_s)
-
-
 # --------------------------------------------------------------------------------------------
 # 4. Newton-Euler of a swinging flexible link
 # --------------------------------------------------------------------------------------------
 @pytest.mark.parametrize("basis", ["free-free", "free-free+attachment"])
 def test_newton_euler_of_a_swinging_flexible_link(basis):
     """A steel link hinged at its rear bore, released undeformed from horizontal (the sudden
-    load rings its elastic modes: the joint force swings by 87 % of its mean), 50 ms.
+    load rings its elastic modes: the joint force swings by 79-87 % of its mean), 50 ms.
 
     Linear momentum: m a_com = F + m g, a_com the acceleration of the frame point c (the
     centre of mass of the deformed body: Phi is M-orthogonal to the rigid-body motions, so
@@ -444,12 +399,13 @@ def test_newton_euler_of_a_swinging_flexible_link(basis):
     momentum about the centre of mass: dH/dt = (p_pin - c) x F + M_joint, H = sum_ij r_i x
     M_ij v_j over all mesh nodes (dH/dt = sum_ij r_i x M_ij a_j, the v_i x v_j terms cancel),
     nodal accelerations from the rigid node's and modal coordinates and their derivatives,
-    the joint's moments from its two orientation multipliers. Measured residuals 1e-10
-    (force) and 6e-10 (moment) of the largest joint force / moment; asserted 1e-8. Dropping
-    the elastic terms of H (I_c alpha + w x I_c w, the rigid body's) leaves 7e-5 of the
-    moment about z: the elastic inertia of a stiff steel link is that small, but the balance
-    resolves it; asserted > 100 times the full residual. (The elastic terms of the linear
-    momentum vanish identically in the mean-axis frame; asserted as the nodal sum.)"""
+    the joint's moments from its two orientation multipliers. Measured residuals 0.9-1.1e-10
+    (force) and 5.7-6.6e-10 (moment) of the largest joint force / moment (both bases);
+    asserted 1e-8. Dropping the elastic terms of H (I_c alpha + w x I_c w, the rigid body's)
+    leaves 7.3-7.5e-5 of the moment about z: the elastic inertia of a stiff steel link is that
+    small, but the balance resolves it; asserted > 100 times the full residual. (The elastic
+    terms of the linear momentum vanish identically in the mean-axis frame: the nodal sum
+    agrees with the frame point's acceleration to 5e-12; asserted 1e-8.)"""
     import exudyn.itemInterface as ei
 
     model = _model(basis=basis)

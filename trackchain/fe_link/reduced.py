@@ -5,9 +5,11 @@ The basis is a Rayleigh-Ritz basis of the link's FE model (docs/model.md, "Flexi
 - ``free-free``: the first n free-free elastic modes (mass-normalised), the basis the
   decoupled post-processor uses;
 - ``free-free+attachment`` (default): the same modes plus the inertia-relief attachment
-  modes of the two pin bores (the static deformation under each of the five unit wrenches a
-  pin joint passes to its bore: forces x, y, z and moments about x and y, the pin axis z
-  carrying none; each load balanced by the rigid-body inertia it causes), so that the local
+  modes of the two pin bores (the static deformation under each of the six unit wrenches a
+  bore's joint marker can pass, spread on the marker's own interface nodes the way the
+  marker spreads them; each load balanced by the rigid-body inertia it causes; a revolute
+  pin passes no moment about its axis, a clamp or a pin-end force element does), so that the
+  local
   deformation under the joint loads, which free-free modes need hundreds of modes to
   represent, is in the basis.
 
@@ -105,6 +107,36 @@ def attachment_modes(K: sp.spmatrix, M: sp.spmatrix, nodes: np.ndarray, loads: n
     return spla.splu(A).solve(rhs)[: K.shape[0]]
 
 
+def symmetric_subset(points: np.ndarray, centre: np.ndarray, n: int) -> np.ndarray:
+    """Indices of about ``n`` of ``points`` (N, 3), spread over them and closed under the
+    mirrors y -> -y and z -> -z through ``centre`` (3,) where the points have mirror images
+    (the link's bores do): seeds by farthest-point sampling in the quadrant y, z >= 0, with
+    their images. A subset symmetric like this has its mean on the bore's axis in y and z,
+    so a marker on it needs almost no offset. All points if n >= N."""
+    N = len(points)
+    if n >= N:
+        return np.arange(N)
+    from scipy.spatial import cKDTree
+
+    rel = points - centre
+    tree = cKDTree(rel)
+    quadrant = np.flatnonzero((rel[:, 1] >= -1e-9) & (rel[:, 2] >= -1e-9))
+    chosen: set[int] = set()
+    k = max(1, -(-n // 4))
+    while len(chosen) < min(n, N):
+        seeds = quadrant[spread_subset(rel[quadrant], k)]
+        chosen = set()
+        for i in seeds:
+            for sy in (1, -1):
+                for sz in (1, -1):
+                    d, j = tree.query(rel[i] * np.array([1.0, sy, sz]))
+                    chosen.add(int(j) if d < 1e-9 else int(i))
+        if k >= len(quadrant):
+            break
+        k += 1
+    return np.array(sorted(chosen))
+
+
 def spread_subset(points: np.ndarray, n: int) -> np.ndarray:
     """Indices of ``n`` of ``points`` (N, 3) spread over them (farthest-point sampling from
     the point farthest from the centroid; deterministic); all if n >= N."""
@@ -132,15 +164,19 @@ def reduced_basis(fe: LinkFE, kind: str, n_free: int, interface_nodes: int) -> R
         raise ParameterError(f"links.interface_nodes = {interface_nodes!r}: must be an "
                              "integer >= 3 (a rigid marker needs three nodes)")
     nodes = fe.mesh.nodes
-    n_basis = n_free + (5 * len(BORES) if kind == "free-free+attachment" else 0)
+    n_basis = n_free + (6 * len(BORES) if kind == "free-free+attachment" else 0)
     if n_basis > 3 * len(nodes) - 6:
         raise ParameterError(f"links.free_modes = {n_free}: the basis would have {n_basis} "
                              f"vectors, more than the mesh's {3 * len(nodes) - 6} elastic "
                              "degrees of freedom")
+    interface = {}
+    for b in BORES:
+        idx = np.asarray(fe.mesh.node_sets[b])
+        interface[b] = idx[symmetric_subset(nodes[idx], bore_centre(fe, b), interface_nodes)]
     free = link_modes(fe, n_free)
     V = free.shapes
     if kind == "free-free+attachment":
-        loads = np.hstack([wrench_loads(nodes, np.asarray(fe.mesh.node_sets[b])) for b in BORES])
+        loads = np.hstack([wrench_loads(nodes, interface[b], 6) for b in BORES])
         att = attachment_modes(fe.K, fe.M, nodes, loads)
         # scale to unit mass norm before Ritz, for conditioning
         att /= np.sqrt(np.einsum("ij,ij->j", att, fe.M @ att))
@@ -155,12 +191,15 @@ def reduced_basis(fe: LinkFE, kind: str, n_free: int, interface_nodes: int) -> R
     Phi = np.ascontiguousarray(Phi)
     zeta = np.full(Phi.shape[1], zeta_free.max())
     zeta[:n_free] = zeta_free
-    interface = {}
-    for b in BORES:
-        idx = np.asarray(fe.mesh.node_sets[b])
-        interface[b] = idx[spread_subset(nodes[idx], interface_nodes)]
     return ReducedBasis(kind, Phi, np.sqrt(np.maximum(lam, 0.0)), n_free, zeta, interface,
                         free.shapes)
+
+
+def bore_centre(fe: LinkFE, bore: str) -> np.ndarray:
+    """The centre (3,) m of pin bore ``bore`` (rear_bore/front_bore) in the link frame: on
+    its axis (y = 0) at the middle of its x extent, at z = 0."""
+    p = fe.mesh.nodes[fe.mesh.node_sets[bore]]
+    return np.array([0.5 * (p[:, 0].min() + p[:, 0].max()), 0.0, 0.0])
 
 
 def basis_stress_modes(fe: LinkFE, basis: ReducedBasis, elements: np.ndarray | None = None
@@ -179,5 +218,5 @@ def check_rigid_orthogonal(fe: LinkFE, basis: ReducedBasis) -> float:
 
 
 __all__ = ["BASES", "BORES", "ReducedBasis", "reduced_basis", "attachment_modes",
-           "rigid_modes", "wrench_loads", "spread_subset", "basis_stress_modes",
+           "rigid_modes", "wrench_loads", "spread_subset", "symmetric_subset", "bore_centre", "basis_stress_modes",
            "check_rigid_orthogonal"]

@@ -508,7 +508,7 @@ The post-processor drives a recorded link's modal equations with these every-ste
 **Flexible links.** A run with `links.model = "ffrf"` also holds, under `flexible/`, the
 reduced coordinates of each flexible link at every step and the stresses of its named
 elements computed from them (table below): `s` is the steps (t = 0 ... t_end), `F` the
-flexible links (`links.flexible`), `M` the reduced basis's vectors (20 with the default
+flexible links (`links.flexible`), `M` the reduced basis's vectors (22 with the default
 `free-free+attachment` basis), `Mf` its free-free modes (10). The other datasets are those of
 a rigid run; a flexible link's `bodies/*` are those of its centre of mass (fixed in its
 mean-axis floating frame), its joints' `u0`/`u1` the bore centres.

@@ -19,7 +19,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from trackchain.fe_link.link import LinkFE, build_link
-from trackchain.fe_link.reduced import ReducedBasis, basis_stress_modes, reduced_basis
+from trackchain.fe_link.reduced import (
+    ReducedBasis,
+    basis_stress_modes,
+    bore_centre,
+    reduced_basis,
+)
 from trackchain.params import Links, Params
 from trackchain.postproc.modal_forces import KIND_SETS, ModalLink
 from trackchain.topology import CONTACT_KINDS
@@ -124,8 +129,7 @@ def add_flexible_link(mbs, model: FlexibleLinkModel, origin, rotation, gravity,
 
 def bore_point(model: FlexibleLinkModel, bore: str) -> np.ndarray:
     """The centre (3,) m of pin bore ``bore`` (rear_bore/front_bore) in the link frame."""
-    p = model.fe.mesh.nodes[model.fe.mesh.node_sets[bore]]
-    return np.array([0.5 * (p[:, 0].min() + p[:, 0].max()), 0.0, 0.0])
+    return bore_centre(model.fe, bore)
 
 
 def bore_marker(mbs, model: FlexibleLinkModel, body: int, bore: str,
