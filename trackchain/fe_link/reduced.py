@@ -218,5 +218,5 @@ def check_rigid_orthogonal(fe: LinkFE, basis: ReducedBasis) -> float:
 
 
 __all__ = ["BASES", "BORES", "ReducedBasis", "reduced_basis", "attachment_modes",
-           "rigid_modes", "wrench_loads", "spread_subset", "symmetric_subset", "bore_centre", "basis_stress_modes",
-           "check_rigid_orthogonal"]
+           "rigid_modes", "wrench_loads", "spread_subset", "symmetric_subset", "bore_centre",
+           "basis_stress_modes", "check_rigid_orthogonal"]

@@ -1,0 +1,65 @@
+"""The coupled (ffrf) vehicle, full length (slow): python -m pytest -m slow.
+
+References: the rigid vehicle's run of the same case (the decoupled route: the paper's
+assumption is that the links' deformation does not change the vehicle's motion), the slip
+limit mu g and the steady speed omega R of the forward motion, and the pins' holding (the
+joint equations, with the bores' elastic displacement).
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from tests.scripts.test_scripts import load
+from trackchain.io.results import read_results
+from trackchain.model.simulate import run
+from trackchain.params import load_params, with_changes
+from trackchain.postproc.run_summary import joint_residual, run_summary
+
+pytestmark = pytest.mark.slow
+P = load_params()
+
+
+@pytest.fixture(scope="module")
+def compared(tmp_path_factory):
+    """scripts/compare_coupled.py over the whole 3.5 s: rigid, links 45-55 flexible,
+    baseline."""
+    out = tmp_path_factory.mktemp("compare")
+    assert load("compare_coupled").main(["--out", str(out), "--no-progress"]) == 0
+    return out, json.loads((out / "compare.json").read_text())
+
+
+def test_links_45_55_flexible_leave_the_vehicle_motion_as_the_rigid_one(compared):
+    """The decoupling assumption at the vehicle's level: the chassis' speed history stays
+    within 1 % of the rigid run's peak (measured 2026-12-16: see README)."""
+    out, c = compared
+    cpl = c["coupled_vs_decoupled"]
+    assert abs(cpl["chassis_velocity_x"]["peak_diff_pct"]) < 1.0
+    assert cpl["chassis_velocity_x"]["rms_diff_pct"] < 1.0
+    rec = read_results(out / "ffrf" / "results.h5")
+    assert rec.info.completed
+    assert joint_residual(rec).max() < 1e-8
+
+
+def test_coupled_stresses_are_reported_beside_the_decoupled(compared):
+    out, c = compared
+    s = json.loads((out / "ffrf" / "postproc_summary.json").read_text())
+    for e in s["coupled"]["elements"].values():
+        assert np.isfinite(e["peak_coupled_Pa"]) and e["peak_coupled_Pa"] > 0
+        assert e["peak_decoupled_dynamic_Pa"] > 0
+    assert set(c["coupled_vs_decoupled"]["elements"]) == set(s["coupled"]["elements"])
+
+
+def test_all_84_flexible_links_run_the_forward_motion():
+    """All links flexible, 3.5 s: completes, accelerates at the slip limit and reaches the
+    rigid vehicle's speed within 1 %; the pins hold with the bores' elastic displacement."""
+    res = run(with_changes(P, links__model="ffrf", links__flexible="all"), progress=False)
+    assert res.completed, res.message
+    s = run_summary(res.record, res.steps, res.wall_split())
+    rigid = run_summary(*(lambda r: (r.record, r.steps, r.wall_split()))(run(P, progress=False)))
+    assert s["final_chassis_velocity_mps"] == pytest.approx(
+        rigid["final_chassis_velocity_mps"], rel=0.01)
+    assert s["acceleration_phase_mps2"] == pytest.approx(s["slip_limit_mu_g_mps2"], rel=0.05)
+    assert joint_residual(res.record).max() < 1e-8
+    assert res.record.flexible.modal_coordinates.shape[1:] == (84, 22)
