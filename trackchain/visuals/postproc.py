@@ -13,7 +13,17 @@ import numpy as np  # noqa: E402
 
 from trackchain.fe_link.stress import paper_measure  # noqa: E402
 from trackchain.visuals.link import draw_element_field  # noqa: E402
-from trackchain.visuals.vehicle import _plot, _save, _tick  # noqa: E402
+from trackchain.visuals.vehicle import _plot, _save, _tick, pick_title  # noqa: E402
+
+
+def ratio_norm(ratio: np.ndarray):
+    """A colour scale for dynamic/static ratios that is neutral (white) at 1.0, its ends the
+    ratios' range (at least 0.5 to 2)."""
+    from matplotlib.colors import TwoSlopeNorm
+
+    lo = min(0.5, float(np.nanmin(ratio))) if np.size(ratio) else 0.5
+    hi = max(2.0, float(np.nanmax(ratio))) if np.size(ratio) else 2.0
+    return TwoSlopeNorm(vmin=lo, vcenter=1.0, vmax=hi)
 
 
 def postproc_figures(pp, out_dir: str | Path, mesh=None, bar=None,
@@ -39,9 +49,10 @@ def postproc_figures(pp, out_dir: str | Path, mesh=None, bar=None,
          ["x (link)", "y (link)", "z (link)"], "reaction force [N]",
          f"Fig. 20b: reaction of {front} on link {link}"),
         ("fig23_modal_forces.png", list(q[:, :3].T), ["mode 1", "mode 2", "mode 3"],
-         "modal force", f"Fig. 23: first three modal forces, link {link}"),
+         "modal force [N/kg^0.5]", f"Fig. 23: first three modal forces, link {link}"),
         ("fig24_modal_coordinates.png", list(P[:, :3].T), ["mode 1", "mode 2", "mode 3"],
-         "modal coordinate", f"Fig. 24: first three modal coordinates, link {link}"),
+         "modal coordinate [kg^0.5 m]",
+         f"Fig. 24: first three modal coordinates, link {link}"),
         ("fig25_node_displacement.png", [pp.picks.node_displacement_dynamic[:, 0] * 1e6,
                                          pp.picks.node_displacement_static[:, 0] * 1e6],
          ["dynamic", "static"], "longitudinal displacement [um]",
@@ -54,7 +65,8 @@ def postproc_figures(pp, out_dir: str | Path, mesh=None, bar=None,
         figures.append((f"{fig}_{name}.png", [measure(pp.picks.stress_dynamic[:, j]) / 1e6,
                                               measure(pp.picks.stress_static[:, j]) / 1e6],
                         ["dynamic", "static"], f"{label} [MPa]",
-                        f"{fig.replace('fig', 'Fig. ')}: {label}, {name}"))
+                        f"{fig.replace('fig', 'Fig. ')}: {label}, {pick_title(name)}, "
+                        f"link {link}"))
     paths = [_tick(bar, _plot(out / name, t, ys, labels, ylabel, title))
              for name, ys, labels, ylabel, title in figures]
     if mesh is None:
@@ -64,7 +76,7 @@ def postproc_figures(pp, out_dir: str | Path, mesh=None, bar=None,
     ratio = e.peak_von_mises_dynamic / np.maximum(e.peak_von_mises_static, 1e-300)
     fig, ax = plt.subplots(figsize=(8, 3.5))
     sc = ax.scatter(centroids[:, 2], centroids[:, 0], c=ratio, s=6, cmap="coolwarm",
-                    vmin=0.5, vmax=2.0)
+                    norm=ratio_norm(ratio))
     fig.colorbar(sc, ax=ax, label="peak dynamic / peak static von Mises")
     ax.set_xlabel("z (link) [m]")
     ax.set_ylabel("x (link) [m]")

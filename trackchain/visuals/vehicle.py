@@ -28,8 +28,54 @@ def _plot(path: Path, t, ys, labels, ylabel: str, title: str) -> Path:
     ax.set_ylabel(ylabel)
     ax.set_title(title, fontsize=10)
     ax.grid(alpha=0.3)
+    ax.ticklabel_format(axis="y", useOffset=False)
     if len(ys) > 1:
         ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def pick_title(name: str) -> str:
+    """Words for a named element: ``element_865_pin_region`` -> ``pin region (element 865)``."""
+    parts = name.split("_")
+    if len(parts) >= 3 and parts[0] in ("element", "node") and parts[1].isdigit():
+        return f"{' '.join(parts[2:])} ({parts[0]} {parts[1]})"
+    return name.replace("_", " ")
+
+
+def lateral_deviation_mm(z_link, z_chassis):
+    """Lateral position of a link relative to the chassis, minus its first value, in mm
+    (n,): the drift Fig. 10 shows, without the half-gauge offset."""
+    import numpy as np
+
+    rel = np.asarray(z_link) - np.asarray(z_chassis)
+    return 1e3 * (rel - rel[0]) if len(rel) else rel
+
+
+def _panels(path: Path, t, panels: list[tuple[str, list, list]], ylabel: str, title: str
+            ) -> Path:
+    """Stacked panels sharing the time axis: (panel title, series, labels) each."""
+    fig, axes = plt.subplots(len(panels), 1, figsize=(7, 1.9 * len(panels) + 0.6),
+                             sharex=True, squeeze=False)
+    for ax, (name, ys, labels) in zip(axes[:, 0], panels):
+        for y, lab in zip(ys, labels):
+            ax.plot(t, y, lw=0.8, label=lab)
+        ax.set_title(name, fontsize=9)
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+        ax.ticklabel_format(axis="y", useOffset=False)
+    axes[0, 0].legend(fontsize=7, ncol=3)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def _note(path: Path, title: str, text: str) -> Path:
+    """A figure that says in words why there is nothing to plot."""
+    fig, ax = plt.subplots(figsize=(7, 2.0))
+    ax.axis("off")
+    ax.set_title(title, fontsize=10)
+    ax.text(0.5, 0.5, text, ha="center", va="center", fontsize=11, transform=ax.transAxes)
     return _save(fig, path)
 
 
@@ -48,27 +94,41 @@ def vehicle_figures(rec, out_dir: str | Path, link: int = 50, bar=None) -> list[
     ch, li = rec.body_row(CHASSIS), rec.body_row(link)
     kinds = rec.kinds
     F = rec.contact.force_link[:, :, rec.link_index(link)]  # (n, 6, 3) link frame
-    wheel = sum(F[:, kinds.index(k)] for k in ("sprocket", "rollers", "carrier", "idler"))
-    figures = [
-        ("fig06_chassis_velocity.png", [b.velocity[:, ch, 0]], ["X"],
-         "chassis forward velocity [m/s]", "Fig. 6: horizontal velocity of the chassis"),
-        ("fig07_link_vertical.png", [b.position[:, li, 1]], ["Y"], "vertical position [m]",
-         f"Fig. 7: vertical motion of link {link}"),
-        ("fig08_link_contact_forces.png", [wheel[:, 0], wheel[:, 1], wheel[:, 2]],
-         ["x (link)", "y (link)", "z (link)"], "contact force [N]",
-         f"Fig. 8: sprocket, roller and idler contact forces on link {link} (link frame)"),
-        ("fig09_side_stop_force.png", [F[:, kinds.index("side_stop"), 2]], ["z (link)"],
-         "side-stop force [N]", f"Fig. 9: side-stop force on link {link}"),
-        ("fig10_link_lateral.png", [b.position[:, li, 2] - b.position[:, ch, 2]], ["Z"],
-         "lateral position [m]", f"Fig. 10: lateral position of link {link} relative to the "
-         "chassis"),
-        ("fig15_link_acceleration_x.png", [b.acceleration[:, li, 0]], ["X"],
-         "acceleration [m/s^2]", f"Fig. 15: x acceleration of link {link}"),
-        ("fig16_link_angular_acceleration_z.png", [b.angular_acceleration_body[:, li, 2]],
-         ["z"], "angular acceleration [rad/s^2]",
-         f"Fig. 16: angular acceleration of link {link} about z"),
-        ("fig17_link_angular_velocity_z.png", [b.angular_velocity_body[:, li, 2]], ["z"],
-         "angular velocity [rad/s]", f"Fig. 17: angular velocity of link {link} about z"),
+    xyz = ["x (link)", "y (link)", "z (link)"]
+    wheel_panels = [(f"{k}" + (" (both rails summed)" if k != "sprocket" else
+                                " (the three tooth faces summed)"),
+                     list(F[:, kinds.index(k)].T), xyz)
+                    for k in ("sprocket", "rollers", "carrier", "idler")]
+    paths = [
+        _plot(out / "fig06_chassis_velocity.png", t, [b.velocity[:, ch, 0]], ["X"],
+              "chassis forward velocity [m/s]", "Fig. 6: horizontal velocity of the chassis"),
+        _plot(out / "fig07_link_vertical.png", t, [b.position[:, li, 1]], ["Y"],
+              "vertical position [m]", f"Fig. 7: vertical motion of link {link}"),
+        _panels(out / "fig08_link_contact_forces.png", t, wheel_panels, "force [N]",
+                f"Fig. 8: contact force of each wheel kind on link {link}, link frame "
+                "(the rollers: all lower rollers)"),
     ]
-    return [_tick(bar, _plot(out / name, t, ys, labels, ylabel, title))
-            for name, ys, labels, ylabel, title in figures]
+    side = F[:, kinds.index("side_stop"), 2]
+    title9 = f"Fig. 9: side-stop force on link {link} (z, link frame)"
+    if not side.any():
+        paths.append(_note(out / "fig09_side_stop_force.png", title9,
+                           "no side-stop contact in this run"))
+    else:
+        paths.append(_plot(out / "fig09_side_stop_force.png", t, [side], ["z (link)"],
+                           "side-stop force [N]", title9))
+    paths += [
+        _plot(out / "fig10_link_lateral.png", t,
+              [lateral_deviation_mm(b.position[:, li, 2], b.position[:, ch, 2])], ["Z"],
+              "lateral deviation [mm]", f"Fig. 10: lateral position of link {link} relative "
+              "to the chassis' centre of mass, change from t = 0 (global Z)"),
+        _plot(out / "fig15_link_acceleration_x.png", t, [b.acceleration[:, li, 0]], ["X"],
+              "acceleration [m/s^2]", f"Fig. 15: acceleration of link {link}'s centre of "
+              "mass along the global X axis"),
+        _plot(out / "fig16_link_angular_acceleration_z.png", t,
+              [b.angular_acceleration_body[:, li, 2]], ["z"], "angular acceleration [rad/s^2]",
+              f"Fig. 16: angular acceleration of link {link} about its z axis (pin axis)"),
+        _plot(out / "fig17_link_angular_velocity_z.png", t, [b.angular_velocity_body[:, li, 2]],
+              ["z"], "angular velocity [rad/s]",
+              f"Fig. 17: angular velocity of link {link} about its z axis (pin axis)"),
+    ]
+    return [_tick(bar, p) for p in paths]
