@@ -1,10 +1,11 @@
 """Coupled (ffrf) against decoupled (rigid run + post-processing) on the same case: the test
 of the paper's assumption that the links' deformation does not change the vehicle's motion.
 
-Runs into OUT: ``rigid/`` (the decoupled route), ``ffrf/`` (the links ``--flexible``
-floating-frame flexible, the rest rigid) and ``baseline/`` (a rigid run whose Newton
-tolerance is ten times tighter: the spread chaotic impacts cause without any change of the
-model), post-processes link ``--link`` in each, and writes ``compare.json`` (differences in
+Runs into OUT: ``rigid/`` (the decoupled route, integrated with the coupled run's spectral
+radius ``[links] spectral_radius``, so that only the links differ), ``ffrf/`` (the links
+``--flexible`` floating-frame flexible, the rest rigid) and ``baseline/`` (that rigid run
+with a ten times tighter Newton tolerance: the spread chaotic impacts cause without any
+change of the model), post-processes link ``--link`` in each, and writes ``compare.json`` (differences in
 percent: chassis velocity, the link's trajectory, its joints' reactions, its first three
 modal coordinates, the named elements' stresses and dynamic/static ratios) and
 ``compare.png``.
@@ -56,8 +57,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         top = Topology.of(base)
         top.check_link(args.link)
         record = ",".join(str(k) for k in top.chain_neighbours([args.link]))
-        rigid = checked_params(base, args.t_end, None, "rigid", record)
         ffrf = checked_params(base, args.t_end, None, "ffrf", record, args.flexible)
+        # the decoupled route with the coupled run's numerics: only the links differ
+        rigid = with_changes(checked_params(base, args.t_end, None, "rigid", record),
+                             simulation__spectral_radius=ffrf.links.spectral_radius)
         if args.link not in ffrf.flexible_links():
             raise InputError(f"link = {args.link}: not among the flexible links "
                              f"{args.flexible!r}")

@@ -215,7 +215,9 @@ class Links:
     (component-mode synthesis from fe_link) for the links ``flexible`` (LINKS), the rest
     rigid; ``basis`` (``BASES``): the first ``free_modes`` free-free modes, with or without
     the pin bores' inertia-relief attachment modes; joint markers average ``interface_nodes``
-    nodes of each bore; the FE model is the link mesh ``mesh``."""
+    nodes of each bore; the FE model is the link mesh ``mesh``; a run with flexible links
+    integrates with generalized-alpha's ``spectral_radius`` (replacing
+    ``simulation.spectral_radius``)."""
 
     model: str
     flexible: str
@@ -223,8 +225,10 @@ class Links:
     free_modes: int
     interface_nodes: int
     mesh: str
+    spectral_radius: float  # generalized-alpha's, in place of simulation's with flexible links
 
     def __post_init__(self) -> None:
+        _in_range("links.spectral_radius", self.spectral_radius, 0.0, 1.0)
         _require(self.model in LINK_MODELS, f"links.model = {self.model!r}: must be one of "
                  f"{', '.join(LINK_MODELS)}")
         _require(self.basis in BASES, f"links.basis = {self.basis!r}: must be one of "

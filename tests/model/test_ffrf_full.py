@@ -69,16 +69,12 @@ def test_all_84_flexible_links_run_the_forward_motion():
     assert res.record.flexible.modal_coordinates.shape[1:] == (84, 22)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "open defect (2026-12-16): with the contact applied explicitly (lagged one step) the "
-    "flexible links' antisymmetric modes grow in a standing vehicle, to a limit of about "
-    "8e-5 kg^0.5 m by 0.3 s at spectral radius 0.8 (h/2 does not cure it; 0.6 does; without "
-    "the contact's modal forces it does not occur); contact gaps that follow the elastic "
-    "motion make it worse (the contact stiffness on the elastic coordinates needs the "
-    "contact in the Jacobian): README 'Flexible links'"))
 def test_a_standing_vehicle_with_flexible_links_comes_to_rest():
     """The drive held at zero: the links' elastic vibration of the settling must decay, not
-    grow (reference: a passive structure on passive contacts comes to rest)."""
+    grow (reference: a passive structure on passive contacts comes to rest). At
+    generalized-alpha's spectral radius 0.8 the explicit contact let the antisymmetric modes
+    grow from 6e-7 to 8e-5 kg^0.5 m within 0.3 s (h/2 did not cure it); at [links]
+    spectral_radius = 0.6 they stay at 6e-7 (measured 2026-12-16)."""
     p = with_changes(P, links__model="ffrf", links__flexible="45-55", drive__speed=0.0)
     rec = run(p, t_end=0.4, progress=False).record
     fx = rec.flexible

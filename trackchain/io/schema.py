@@ -28,7 +28,8 @@ CHUNK_ROWS = 64  # records per chunk of the time-indexed datasets
 COMPRESS_ABOVE = 4096  # values: smaller datasets are stored plainly
 # version 2 (2026-12-16): records labelled with the time of their state (one more record, at
 # t = 0 and t_end), Euler parameters as integrated, a run id; version 1 files are refused.
-FORMAT_VERSION = 2
+# version 3 (2026-12-16): the [links] parameters (flexible links) and the flexible/ group.
+FORMAT_VERSION = 3
 
 
 @dataclass(frozen=True)

@@ -132,6 +132,8 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
 
     r.mbs.SetPreStepUserFunction(pre_step)
     r.mbs.SetPostStepUserFunction(post_step)
+    if params.flexible_links():  # flexible links: their own numerical damping
+        sim = with_changes(sim, spectral_radius=params.links.spectral_radius)
     ss = simulation_settings(sim, h, steps, newton)
     t0 = time.perf_counter()
     ok, message = solve(r.mbs, ss, lambda: state["done"] * h)
