@@ -5,9 +5,9 @@ Runs into OUT: ``rigid/`` (the decoupled route, integrated with the coupled run'
 radius ``[links] spectral_radius``, so that only the links differ), ``ffrf/`` (the links
 ``--flexible`` floating-frame flexible, the rest rigid) and ``baseline/`` (that rigid run
 with a ten times tighter Newton tolerance: the spread chaotic impacts cause without any
-change of the model), post-processes link ``--link`` in each, and writes ``compare.json`` (differences in
-percent: chassis velocity, the link's trajectory, its joints' reactions, its first three
-modal coordinates, the named elements' stresses and dynamic/static ratios) and
+change of the model), post-processes link ``--link`` in each, and writes ``compare.json``
+(differences in percent: chassis velocity, the link's trajectory, its joints' reactions, its
+first three modal coordinates, the named elements' stresses and dynamic/static ratios) and
 ``compare.png``.
 """
 
