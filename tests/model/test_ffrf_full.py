@@ -53,17 +53,17 @@ def test_coupled_stresses_are_reported_beside_the_decoupled(compared):
 
 def test_all_84_flexible_links_run_the_forward_motion():
     """All links flexible, 3.5 s: completes, accelerates at the slip limit (within 5 %:
-    measured 0.971 m/s^2 = 0.99 mu g, the rigid vehicle 0.981) and ends within 3 % of the
-    rigid vehicle's speed (measured 2026-12-16: 2.884 against 2.943 m/s, -2.0 %, where a
-    change of the rigid run's Newton tolerance gives -0.7 % and links 45-55 flexible -0.4 %:
-    a small effect of the flexibility, README "Flexible links"); the pins hold with the
-    bores' elastic displacement (measured 1.2e-8 m)."""
+    measured 0.981 m/s^2) and ends within 1 % of the rigid vehicle's speed (measured
+    2026-12-16: 2.945 against 2.943 m/s; a change of the rigid run's Newton tolerance moves
+    it by 0.3-0.7 %; at spectral radius 0.8 instead of [links] spectral_radius = 0.6 the
+    links' weak instability slowed the vehicle to 2.884 m/s); the pins hold with the bores'
+    elastic displacement (measured 1.2e-8 m)."""
     res = run(with_changes(P, links__model="ffrf", links__flexible="all"), progress=False)
     assert res.completed, res.message
     s = run_summary(res.record, res.steps, res.wall_split())
     rigid = run_summary(*(lambda r: (r.record, r.steps, r.wall_split()))(run(P, progress=False)))
     assert s["final_chassis_velocity_mps"] == pytest.approx(
-        rigid["final_chassis_velocity_mps"], rel=0.03)
+        rigid["final_chassis_velocity_mps"], rel=0.01)
     assert s["acceleration_phase_mps2"] == pytest.approx(s["slip_limit_mu_g_mps2"], rel=0.05)
     assert joint_residual(res.record).max() < 1e-7
     assert res.record.flexible.modal_coordinates.shape[1:] == (84, 22)
