@@ -85,6 +85,7 @@ class Runner:
         self.modal_loads = [self.veh.modal_loads[b] for b in self.flex_links]
         self.modal = np.zeros(self.modal_index.shape)  # modal coordinates at the last read
         self.modal_force = np.zeros(self.modal_index.shape)  # contact modal forces applied
+        self._modal_loaded = np.ones(len(self.flex_links), bool)  # last set to non-zero
 
     def current_coordinates(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The current coordinates of every moving body as integrated: q (nb, 7) = position
@@ -141,9 +142,13 @@ class Runner:
             torques[c] += _cross(A @ self.flex_com, cf.link_force[c])
             self.modal_force = contact_modal_forces(self.veh.flex, A, cf.per_kind[:, c],
                                                     cf.moments[:, c])
-            for loads, Q in zip(self.modal_loads, self.modal_force.tolist()):
-                for ld, value in zip(loads, Q):
+            loaded_m = np.any(self.modal_force != 0, 1)
+            # as for the loads below, a link's modal loads that were zero and stay zero are
+            # not set again
+            for i in np.flatnonzero(loaded_m | self._modal_loaded).tolist():
+                for ld, value in zip(self.modal_loads[i], self.modal_force[i].tolist()):
                     self.mbs.SetLoadParameter(ld, "load", value)
+            self._modal_loaded = loaded_m
         loaded = np.any(forces != 0, 1) | np.any(torques != 0, 1)
         # a load that was zero and stays zero is not set again
         for i in np.flatnonzero(loaded | self._loaded).tolist():

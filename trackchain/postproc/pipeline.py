@@ -300,21 +300,21 @@ def coupled_summary(rec: RunRecord, decoupled: dict) -> dict | None:
     fx, link = rec.flexible, int(decoupled["link"])
     if fx is None or link not in fx.link_number.tolist():
         return None
-    i = fx.link_number.tolist().index(link)
-    n_free = fx.free_projection.shape[0]
-    q = fx.modal_coordinates[:, i]
-    S = fx.stress_modes_named
-    full = np.einsum("tm,mpc->tpc", q, S)
-    free = np.einsum("tf,fpc->tpc", fx.free_modal_coordinates[:, i], S[:n_free])
-    out = {"link": link, "basis": rec.params.links.basis, "modes": int(S.shape[0]),
-           "free_modes": n_free, "elements": {}}
+    from trackchain.postproc.compare import coupled_stresses
+
+    full = coupled_stresses(rec, link)
+    free = coupled_stresses(rec, link, free_only=True)
+    out = {"link": link, "basis": rec.params.links.basis,
+           "modes": int(fx.stress_modes_named.shape[0]),
+           "free_modes": int(fx.free_projection.shape[0]), "elements": {}}
     for j, name in enumerate(str(x) for x in fx.pick_names):
         measure = paper_measure(name)
         d = decoupled["elements"][name]
-        peak, peak_free = float(measure(full[:, j]).max()), float(measure(free[:, j]).max())
+        series = measure(full[:, j])
+        peak, peak_free = float(series.max()), float(measure(free[:, j]).max())
         out["elements"][name] = {
             "measure": measure.__name__, "peak_coupled_Pa": peak,
-            "time_of_peak_s": float(fx.time[int(measure(full[:, j]).argmax())]),
+            "time_of_peak_s": float(fx.time[int(series.argmax())]),
             "peak_coupled_free_free_Pa": peak_free,
             "peak_decoupled_dynamic_Pa": d["peak_dynamic_Pa"],
             "peak_static_Pa": d["peak_static_Pa"],
