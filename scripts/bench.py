@@ -378,6 +378,84 @@ def bench_tolerance(t_end: float, tolerances: Sequence[float] = (1e-7, 1e-6, 1e-
     return out
 
 
+def _coupling_run(params, t_end: float, dt: float) -> dict:
+    """One forward run of ``t_end`` s at step ``dt``: wall time by part per simulated second,
+    Newton's work, and the quantities the accuracy bounds compare."""
+    import numpy as np
+
+    from trackchain.model.simulate import run
+    from trackchain.postproc.ranking import contact_ranking
+
+    res = run(params, t_end=t_end, dt=dt, progress=False)
+    rec, w = res.record, res.wall_split()
+    peaks = rec.contact.force_peak.max(axis=0)
+    t = rec.time
+    sel = t > params.simulation.settle_time + params.drive.ramp_time
+    ch = rec.body_row(2)
+    out = {"completed": res.completed, "message": res.message,
+           **{f"{k[:-2]}_s_per_simulated_s": round(v / t_end, 3)
+              for k, v in w.items() if k.endswith("_s")},
+           "newton_iterations_per_step": round(res.newton_iterations / max(res.steps, 1), 2),
+           "jacobians_per_100_steps": round(100 * res.jacobians / max(res.steps, 1), 1),
+           "chassis_speed_mps": float(rec.bodies.velocity[-1, ch, 0]),
+           "chassis_acceleration_mps2": float(np.polyfit(t[sel], rec.bodies.velocity[sel, ch, 0],
+                                                         1)[0]) if sel.sum() > 2 else 0.0,
+           "median_peak_N": {k: float(np.median(peaks[j][peaks[j] > 0]))
+                             for j, k in enumerate(rec.kinds) if (peaks[j] > 0).any()},
+           "contact_ranking": contact_ranking(rec.contact.force_peak, rec.kinds)}
+    return out, rec.bodies.position[:, rec.body_row(params.track.reference_link)]
+
+
+def _against(run_: dict, path, ref: dict, ref_path) -> dict:
+    """``run_``'s changes against ``ref`` by the speed issue's bounds: chassis speed (the
+    final one), link 50's path (largest distance), median per-link peaks per kind."""
+    import numpy as np
+
+    dv = abs(run_["chassis_speed_mps"] / ref["chassis_speed_mps"] - 1)
+    dp = float(np.abs(path - ref_path).max()) if len(path) == len(ref_path) else float("nan")
+    dk = {k: run_["median_peak_N"].get(k, 0.0) / v - 1 for k, v in ref["median_peak_N"].items()}
+    return {"chassis_speed_change": dv, "link50_path_max_difference_m": dp,
+            "median_peak_change": dk,
+            "within_bounds": bool(run_["completed"] and dv <= 0.005 and dp <= 1e-3
+                                  and max(map(abs, dk.values())) <= 0.05)}
+
+
+def bench_coupling(t_end: float, full_t_end: float = 0.0) -> dict:
+    """The contact coupling, lagged against implicit (``simulation.contact_coupling``), over
+    the step-halving window ``t_end``: lagged at h = 2.5e-4 s (the default) and 5e-4 s,
+    implicit at 5e-4 s, 2.5e-4 s and 1e-3 s, each run's wall time, Newton's work and its
+    changes against the lagged run at 1.25e-4 s (the finest; both schemes converge to it),
+    and each scheme's own step halving. ``full_t_end`` > 0: also the whole run, lagged at
+    2.5e-4 s against implicit at 5e-4 s (speed, ranking, wall time)."""
+    from trackchain.params import with_changes
+
+    base = with_changes(load_params(), simulation__record_links="")
+    cases = [("lagged", 1.25e-4), ("lagged", 2.5e-4), ("implicit", 5e-4), ("lagged", 5e-4),
+             ("implicit", 2.5e-4), ("implicit", 1e-3)]
+    runs, paths = {}, {}
+    for coupling, dt in cases:
+        p = with_changes(base, simulation__contact_coupling=coupling)
+        key = f"{coupling} {dt:g}"
+        runs[key], paths[key] = _coupling_run(p, t_end, dt)
+        print(key, {k: v for k, v in runs[key].items() if "per_simulated" in k
+                    or k.startswith("newton")}, flush=True)
+    ref = "lagged 0.000125"
+    for key in runs:
+        if key != ref:
+            runs[key]["against_finest"] = _against(runs[key], paths[key], runs[ref], paths[ref])
+    halving = {c: _against(runs[f"{c} 0.0005"], paths[f"{c} 0.0005"], runs[f"{c} 0.00025"],
+                           paths[f"{c} 0.00025"]) for c in ("lagged", "implicit")}
+    out = {"t_end_s": t_end, "reference": ref, "runs": runs,
+           "step_halving_5e-4_against_2.5e-4": halving}
+    if full_t_end > 0:
+        full = {}
+        for coupling, dt in (("lagged", 2.5e-4), ("implicit", 5e-4)):
+            p = with_changes(base, simulation__contact_coupling=coupling)
+            full[f"{coupling} {dt:g}"], _ = _coupling_run(p, full_t_end, dt)
+        out["full_run"] = {"t_end_s": full_t_end, "runs": full}
+    return out
+
+
 def bench_flexible(t_end: float) -> dict:
     """Rigid, links 45-55 flexible and all 84 flexible, measured in one process over the
     same ``t_end`` s from rest, and where the flexible links' time goes: interface nodes per
@@ -426,6 +504,23 @@ def bench_flexible(t_end: float) -> dict:
     return out
 
 
+def final_configuration(data: dict) -> dict:
+    """The settings of the packaged parameter set that every quoted vehicle figure used,
+    with the whole forward run's figure measured under them (from ``data``'s coupling
+    study, when present)."""
+    sim = load_params().simulation
+    out = {"contact_backend": sim.contact_backend, "contact_coupling": sim.contact_coupling,
+           "newton_tolerance": sim.newton_tolerance, "dt_s": sim.dt,
+           "spectral_radius": sim.spectral_radius}
+    full = data.get("coupling", {}).get("full_run", {})
+    run_ = full.get("runs", {}).get(f"{sim.contact_coupling} {sim.dt:g}")
+    if run_ is not None:
+        out["whole_run"] = {"t_end_s": full["t_end_s"],
+                            **{k: v for k, v in run_.items() if "per_simulated" in k
+                               or k.startswith(("newton", "jacobians", "chassis"))}}
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=HelpFormatter)
@@ -447,6 +542,12 @@ def main(argv: Sequence[str] | None = None) -> int:
                     "numba (0: skip it)")
     ap.add_argument("--tolerance-t-end", type=float, default=0.0,
                     help="simulated seconds of the Newton tolerance study (0: skip it)")
+    ap.add_argument("--coupling-t-end", type=float, default=0.0,
+                    help="simulated seconds of the lagged / implicit contact coupling study "
+                    "(0: skip it)")
+    ap.add_argument("--coupling-full-t-end", type=float, default=0.0,
+                    help="with --coupling-t-end: also the whole run of this many seconds, "
+                    "lagged at 2.5e-4 s against implicit at 5e-4 s (0: skip it)")
     ap.add_argument("--postproc-steps", type=int, default=0,
                     help="output steps of the post-processing benchmark (0: skip; 3500 = the "
                     "paper case)")
@@ -474,9 +575,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.tolerance_t_end > 0:
         data["tolerance"] = bench_tolerance(args.tolerance_t_end)
         print(json.dumps(data["tolerance"], indent=2))
+    if args.coupling_t_end > 0:
+        data["coupling"] = bench_coupling(args.coupling_t_end, args.coupling_full_t_end)
+        print(json.dumps(data["coupling"], indent=2))
     if args.postproc_steps > 0:
         data["postproc"] = bench_postproc(args.postproc_steps)
         print(json.dumps(data["postproc"], indent=2))
+    data["final_configuration"] = final_configuration(data)
     write_json(path, data)
     return 0
 

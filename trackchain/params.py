@@ -566,6 +566,10 @@ class Fatigue:
 
 
 CONTACT_BACKENDS = ("numba", "numpy")
+# how the contact forces enter a step: held from the predicted state ("lagged", explicit), or
+# with each link's contact stiffness and damping in Newton's Jacobian ("implicit",
+# model/contact_jacobian.py)
+CONTACT_COUPLINGS = ("lagged", "implicit")
 
 
 @dataclass(frozen=True)
@@ -578,8 +582,12 @@ class Simulation:
     newton_tolerance: float  # Newton's relative residual tolerance per step
     record_links: str  # links recorded at every step (LINKS: "49-51", "45-55,60", "all")
     contact_backend: str  # "numba" (compiled) or "numpy": the same forces to round-off
+    contact_coupling: str  # "lagged" or "implicit" (CONTACT_COUPLINGS)
 
     def __post_init__(self) -> None:
+        _require(self.contact_coupling in CONTACT_COUPLINGS,
+                 f"simulation.contact_coupling = {self.contact_coupling!r}: must be one of "
+                 f"{', '.join(CONTACT_COUPLINGS)}")
         _require(self.contact_backend in CONTACT_BACKENDS,
                  f"simulation.contact_backend = {self.contact_backend!r}: must be one of "
                  f"{', '.join(CONTACT_BACKENDS)}")
@@ -628,6 +636,10 @@ class Params:
             _require(bool(top.parse_links(self.links.flexible, "links.flexible")),
                      f"links.flexible = {self.links.flexible!r}: names no link; with "
                      "links.model = 'ffrf' give the flexible links ('45-55,60' or 'all')")
+            _require(self.simulation.contact_coupling == "lagged",
+                     "simulation.contact_coupling = 'implicit': must be 'lagged' with "
+                     "links.model = 'ffrf' (the implicit coupling linearises rigid links "
+                     "only)")
 
         if self.case.name == "bump":
             r = self.rollers.radius
@@ -712,9 +724,11 @@ def _overlay(base: dict[str, Any], user: dict[str, Any], path: str = "") -> dict
 POSTPROC_TABLES = ("fatigue",)  # tables read by the post-processor only, not by a run
 # tables and keys a stored parameter set may lack because it was written before they existed,
 # with what that older run did: no [case] was the forward case, no [tensioner] a fixed idler
-# (the packaged defaults), no contact_backend the numpy contact
+# (the packaged defaults), no contact_backend the numpy contact, no contact_coupling the
+# lagged one
 LATER_TABLES = ("case", "tensioner", *POSTPROC_TABLES)
-LATER_KEYS = {("simulation", "contact_backend"): "numpy"}
+LATER_KEYS = {("simulation", "contact_backend"): "numpy",
+              ("simulation", "contact_coupling"): "lagged"}
 
 
 def with_postproc_tables(data: dict[str, Any]) -> dict[str, Any]:

@@ -212,3 +212,23 @@ def test_bench_tolerance_and_floor_small(tmp_path):
     assert fl["ratio_a_over_b"] == pytest.approx(fl["a_full_wall_s_per_simulated_s"]
                                                  / fl["b_contact_frozen_wall_s_per_simulated_s"],
                                                  rel=1e-2)
+
+
+def test_bench_coupling_small(tmp_path):
+    """The coupling study runs both couplings at their steps, compares each with the finest
+    run and itself under halving, and the final configuration names the packaged settings
+    with the whole run's figure."""
+    out = tmp_path / "bench.json"
+    assert load("bench").main(["--meshes", "--coupling-t-end", "0.004",
+                               "--coupling-full-t-end", "0.004", "--out", str(out)]) == 0
+    data = json.loads(out.read_text())
+    c = data["coupling"]
+    assert set(c["runs"]) == {"lagged 0.000125", "lagged 0.00025", "lagged 0.0005",
+                              "implicit 0.00025", "implicit 0.0005", "implicit 0.001"}
+    assert all(r["completed"] and r["newton_iterations_per_step"] >= 1
+               for r in c["runs"].values())
+    assert "against_finest" not in c["runs"]["lagged 0.000125"]
+    assert set(c["step_halving_5e-4_against_2.5e-4"]) == {"lagged", "implicit"}
+    final = data["final_configuration"]
+    assert final["contact_coupling"] == "lagged" and final["dt_s"] == 2.5e-4
+    assert final["whole_run"]["wall_s_per_simulated_s"] > 0

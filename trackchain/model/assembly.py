@@ -64,7 +64,9 @@ class Vehicle:
     number -> :class:`FlexibleBody` handles; ``modal_loads``: link number -> one load per
     modal coordinate; ``tensioners``: side -> :class:`TensionerHandles` (empty unless
     ``tensioner.enabled``); ``chassis_loads``: (force load, torque load) at the chassis
-    centre of mass (global) for the tensioner stops' reactions (None without tensioner).
+    centre of mass (global) for the tensioner stops' reactions (None without tensioner);
+    ``contact_stiffness``: the ObjectGenericODE2 of the implicit contact coupling on each
+    link's node, in ``topology.link_bodies`` order (None with the lagged coupling).
     """
 
     params: Params
@@ -86,6 +88,7 @@ class Vehicle:
     modal_loads: dict[int, list[int]] = field(default_factory=dict)
     tensioners: dict[str, TensionerHandles] = field(default_factory=dict)
     chassis_loads: tuple[int, int] | None = None
+    contact_stiffness: list[int] | None = None  # the implicit coupling's ObjectGenericODE2s
 
     @property
     def links_model(self) -> str:
@@ -164,6 +167,7 @@ def build_vehicle(params: Params, link_props: MassProperties | None = None,
     _add_cut_joints(veh)
     _add_drives(veh)
     _add_contact_loads(veh)
+    _add_contact_stiffness(veh)
     veh.mbs.Assemble()
     return veh
 
@@ -431,6 +435,25 @@ def _add_contact_loads(veh: Vehicle) -> None:
         tl = mbs.AddLoad(ei.LoadTorqueVector(markerNumber=m, loadVector=[0, 0, 0],
                                              bodyFixed=False))
         (veh.wheel_loads if b in veh.topology.wheel_bodies else veh.link_loads)[b] = (fl, tl)
+
+
+def _add_contact_stiffness(veh: Vehicle) -> None:
+    """With ``simulation.contact_coupling = "implicit"``: one ``ObjectGenericODE2`` on each
+    rigid link's node, whose 7 x 7 stiffness and damping matrices and force vector carry the
+    linearised change of the link's contact forces over a step (set every step by the
+    coupling, :mod:`trackchain.model.contact_jacobian`); zero until then. One object a link,
+    not one over all links: one object over the 84 links' 588 coordinates made every
+    Jacobian 20 ms slower (measured; its local Jacobian is a dense matrix)."""
+    if veh.params.simulation.contact_coupling != "implicit":
+        return
+    import exudyn as exu
+    import exudyn.itemInterface as ei
+
+    zero = np.zeros((7, 7))
+    veh.contact_stiffness = [veh.mbs.AddObject(ei.ObjectGenericODE2(
+        nodeNumbers=[veh.nodes[b]], forceVector=[0.0] * 7,
+        stiffnessMatrix=exu.MatrixContainer(zero), dampingMatrix=exu.MatrixContainer(zero)))
+        for b in veh.topology.link_bodies]
 
 
 def system_counts(veh: Vehicle) -> dict:

@@ -152,6 +152,19 @@ class ContactModel:
         return ContactForces(per_kind, moment, per_kind.sum(0), moment.sum(0),
                              wf.reshape(-1, 3), wt.reshape(-1, 3), links.R)
 
+    def jacobians(self, links: BodyStates, wheels: BodyStates, dt: float,
+                  base: ContactForces):
+        """The derivatives of each link's contact forces with respect to its own state about
+        ``links`` (forces ``base``), the wheels held:
+        :class:`trackchain.model.contact_jacobian.LinkJacobians` (the implicit coupling).
+        Backend "numba": the same forward differences compiled (one call)."""
+        from trackchain.model.contact_jacobian import EPS, LinkJacobians, link_jacobians
+
+        if self.backend == "numba":
+            return LinkJacobians(self.kernel().jacobians(links, wheels, dt, self.bump, base,
+                                                         EPS))
+        return link_jacobians(lambda L: self.evaluate(L, wheels, dt), links, base)
+
     # ------------------------------------------------------------------------------------
     def _ground(self, L: BodyStates, per_kind, moment, dt: float) -> None:
         """Nine grouser points of every link within reach of the road (Y = 0, or the bump

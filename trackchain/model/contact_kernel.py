@@ -503,6 +503,51 @@ def contact_forces(LR, LA, Lv, Lw, WR, WA, Wv, Ww, dt, bump_on, bump_h, bump_l, 
             link_force[i, c], link_torque[i, c] = f, t
 
 
+@njit(cache=True)
+def link_jacobians(LR, LA, Lv, Lw, WR, WA, Wv, Ww, dt, bump_on, bump_h, bump_l, bump_s,
+                   fc, ic, gp, radius_w, rim_mass, wheel_kind, base_pk, base_mo, eps, J,
+                   per_kind, moment, link_force, link_torque, wf, wt,
+                   gs, pair_i, pair_f, hit_i, hit_f, on_wheel, R2, A2, v2, w2):
+    """contact_jacobian.link_jacobians compiled: forward differences of contact_forces, every
+    link perturbed at once in each of 12 directions (position, rotation about the global
+    axes, velocity, angular velocity; steps ``eps`` (4,)), into J (kinds, 2n, 6, 12) from
+    the base forces base_pk and moments base_mo (kinds, 2n, 3); the wheels held."""
+    nl = LR.shape[0]
+    for d in range(12):
+        kind, axis = d // 3, d % 3
+        e = eps[kind]
+        R2[:] = LR
+        A2[:] = LA
+        v2[:] = Lv
+        w2[:] = Lw
+        if kind == 0:
+            for i in range(nl):
+                R2[i, axis] += e
+        elif kind == 1:  # A -> Rot(axis, e) A, as contact_jacobian.small_rotation
+            c, s = math.cos(e), math.sin(e)
+            a, b = (axis + 1) % 3, (axis + 2) % 3
+            for i in range(nl):
+                for k in range(3):
+                    ra, rb = LA[i, a, k], LA[i, b, k]
+                    A2[i, a, k] = c * ra - s * rb
+                    A2[i, b, k] = s * ra + c * rb
+        elif kind == 2:
+            for i in range(nl):
+                v2[i, axis] += e
+        else:
+            for i in range(nl):
+                w2[i, axis] += e
+        contact_forces(R2, A2, v2, w2, WR, WA, Wv, Ww, dt, bump_on, bump_h, bump_l, bump_s,
+                       fc, ic, gp, radius_w, rim_mass, wheel_kind, per_kind, moment,
+                       link_force, link_torque, wf, wt, gs, pair_i, pair_f, hit_i, hit_f,
+                       on_wheel)
+        for k in range(per_kind.shape[0]):
+            for i in range(nl):
+                for c3 in range(3):
+                    J[k, i, c3, d] = (per_kind[k, i, c3] - base_pk[k, i, c3]) / e
+                    J[k, i, 3 + c3, d] = (moment[k, i, c3] - base_mo[k, i, c3]) / e
+
+
 # ----------------------------------------------------------------------------------------
 def _c(a: np.ndarray) -> np.ndarray:
     """a as a C-contiguous, aligned, writeable float64 array (itself when it is one already):
@@ -597,3 +642,24 @@ class ContactKernel:
                        self.gs, self.pair_i, self.pair_f, self.hit_i, self.hit_f,
                        self.on_wheel)
         return ContactForces(per_kind, moment, link_force, link_torque, wf, wt, links.R)
+
+    def jacobians(self, links: BodyStates, wheels: BodyStates, dt: float,
+                  bump: tuple[float, float, float] | None, base: ContactForces,
+                  eps: tuple[float, float, float, float]) -> np.ndarray:
+        """The forward-difference Jacobians (kinds, 2n, 6, 12) of
+        :func:`trackchain.model.contact_jacobian.link_jacobians`, compiled; ``base``: the
+        forces of these states (:meth:`evaluate`)."""
+        nk, nl, nw = len(CONTACT_KINDS), 2 * self.n, 2 * self.ns
+        J = np.empty((nk, nl, 6, 12))
+        on = bump is not None
+        bh, bl, bs = map(float, bump) if on else (0.0, 1.0, 0.0)
+        R, A, v, w = _c(links.R), _c(links.A), _c(links.v), _c(links.w)
+        link_jacobians(R, A, v, w, _c(wheels.R), _c(wheels.A), _c(wheels.v), _c(wheels.w),
+                       float(dt), on, bh, bl, bs, self.fc, self.ic, self.gp, self.radius_w,
+                       self.rim_mass, self.wheel_kind, _c(base.per_kind), _c(base.moments),
+                       np.asarray(eps, dtype=np.float64), J, np.empty((nk, nl, 3)),
+                       np.empty((nk, nl, 3)), np.empty((nl, 3)), np.empty((nl, 3)),
+                       np.empty((nw, 3)), np.empty((nw, 3)), self.gs, self.pair_i,
+                       self.pair_f, self.hit_i, self.hit_f, self.on_wheel, np.empty_like(R),
+                       np.empty_like(A), np.empty_like(v), np.empty_like(w))
+        return J

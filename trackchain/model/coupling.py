@@ -3,11 +3,15 @@ contact forces (numpy, all links at once) and set them as loads, once per step.
 
 The forces are computed at the start of each step from the state predicted to its end
 (x + h v + h^2 a / 2) and held over the step (a lagged, explicit force; see
-:func:`predict_positions` for its stability under generalized-alpha).
+:func:`predict_positions` for its stability under generalized-alpha). With
+``simulation.contact_coupling = "implicit"`` each link's forces are also linearised about
+that state, their stiffness and damping inside Exudyn's Newton iteration
+(:mod:`trackchain.model.contact_jacobian`).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -15,6 +19,7 @@ import numpy as np
 from trackchain.kinematics import omega_body, omega_global, rotation_from_ep
 from trackchain.model.assembly import Vehicle, build_vehicle
 from trackchain.model.contact import BodyStates, ContactForces, ContactModel, _cross
+from trackchain.model.contact_jacobian import Linearisation, linearise, settle
 from trackchain.model.flexible import contact_modal_forces
 from trackchain.model.tensioner import stop_loads
 from trackchain.params import Params
@@ -102,6 +107,14 @@ class Runner:
         self.row_chassis = row[CHASSIS]
         self.stop_force = np.zeros((len(self.tension_idlers), 3))  # on the idlers, global N
         self._chassis_loaded = True
+        # the implicit coupling (simulation.contact_coupling, contact_jacobian.py): an
+        # ObjectGenericODE2 on each link's node, and the linearisation of the step under way
+        self.implicit = self.veh.contact_stiffness is not None
+        self._lin_loaded = np.ones(n_l, bool)  # links whose K, D were last set non-zero
+        # the wheels' share of the last step's linearised change, applied over the next step
+        # (N, N m): the reactions of the links' implicit correction, one step late
+        self.deferred = (np.zeros((n_w, 3)), np.zeros((n_w, 3)))
+        self.linearisation: Linearisation | None = None
 
     def current_coordinates(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The current coordinates of every moving body as integrated: q (nb, 7) = position
@@ -146,14 +159,26 @@ class Runner:
         ep, ept = q[:, 3:], qt[:, 3:]
         return BodyStates(q[:, :3], rotation_from_ep(ep), qt[:, :3], omega_global(ep, ept))
 
-    def apply_contact(self, s: BodyStates, dt: float = 0.0) -> ContactForces:
+    def apply_contact(self, s: BodyStates, dt: float = 0.0, coords: tuple | None = None
+                      ) -> ContactForces:
         """Evaluate the contact forces for the (predicted) states ``s``, to be held for the
-        step ``dt`` s, set the loads and keep the forces as ``applied``."""
+        step ``dt`` s, set the loads and keep the forces as ``applied``. With the implicit
+        coupling also set the links' contact stiffness and damping about ``s`` (``coords``:
+        the step's start coordinates ``s`` was predicted from, as ``current_coordinates``);
+        ``applied`` then becomes the linearised forces at the step's end in
+        :meth:`settle_applied`."""
         t0 = time.perf_counter()
-        cf = self.contact.evaluate(s.take(self.rows_links), s.take(self.rows_wheels), dt)
-        np.maximum(self.peak, np.sqrt(np.sum(cf.per_kind**2, -1)), out=self.peak)
+        links, wheels = s.take(self.rows_links), s.take(self.rows_wheels)
+        cf = self.contact.evaluate(links, wheels, dt)
+        if self.implicit:
+            self._linearise(links, wheels, cf, dt, coords)
+        else:
+            np.maximum(self.peak, np.sqrt(np.sum(cf.per_kind**2, -1)), out=self.peak)
         t1 = time.perf_counter()
         self.timing["contact"] += t1 - t0
+        if self.implicit:  # the reactions of the last step's correction, one step late
+            cf = dataclasses.replace(cf, wheel_force=cf.wheel_force + self.deferred[0],
+                                     wheel_torque=cf.wheel_torque + self.deferred[1])
         forces = np.concatenate([cf.link_force, cf.wheel_force])
         torques = np.concatenate([cf.link_torque, cf.wheel_torque])
         if len(self.rows_tension):
@@ -182,6 +207,49 @@ class Runner:
         self.timing["loads"] += time.perf_counter() - t1
         self.applied = cf
         return cf
+
+    def _linearise(self, links: BodyStates, wheels: BodyStates, cf: ContactForces, dt: float,
+                   coords: tuple) -> None:
+        """The implicit coupling: each link's contact stiffness K and damping D (7 x 7, its
+        Exudyn coordinates) about the predicted state ``links`` (forces ``cf``), set on its
+        ObjectGenericODE2 with the force vector K q* + D q_t*, so that it adds
+        -K (q - q*) - D (q_t - q_t*) to the loads' forces (contact_jacobian.py)."""
+        q, qt, qtt = coords
+        rl = self.rows_links
+        q_lin, qt_lin = predict_positions(q[rl], qt[rl], qtt[rl], dt), qt[rl]
+        jac = self.contact.jacobians(links, wheels, dt, cf)
+        K, D, force, self.linearisation = linearise(
+            cf, jac, q_lin, qt_lin, self.q_ref[rl], wheels.R, self.contact.wheel_kind,
+            self.contact.n, compiled=self.contact.backend == "numba")
+        loaded = np.any(K != 0, (1, 2)) | np.any(D != 0, (1, 2))
+        # as for the loads: a link whose matrices were zero and stay zero is not set again
+        set_obj, objs = self.mbs.SetObjectParameter, self.veh.contact_stiffness
+        for i in np.flatnonzero(loaded | self._lin_loaded).tolist():
+            set_obj(objs[i], "stiffnessMatrix", K[i])
+            set_obj(objs[i], "dampingMatrix", D[i])
+            set_obj(objs[i], "forceVector", force[i])
+        self._lin_loaded = loaded
+
+    def settle_applied(self, coords: tuple) -> None:
+        """The implicit coupling: ``applied`` (and the step's peaks) become the linearised
+        contact forces that acted at the end of the step just done, from its end coordinates
+        ``coords`` (as ``current_coordinates``), and the wheels' reactions to their change
+        are kept for the next step (``deferred``); no-op for the lagged coupling, whose
+        applied forces are those set."""
+        if self.linearisation is None:
+            return
+        t0 = time.perf_counter()
+        q, qt, _ = coords
+        rl = self.rows_links
+        links, f_w, m_w = settle(self.linearisation, q[rl], qt[rl],
+                                 compiled=self.contact.backend == "numba")
+        self.deferred = (f_w, m_w)
+        # the wheels' loads over the step were the set ones (base + the step before's share)
+        self.applied = dataclasses.replace(links, wheel_force=self.applied.wheel_force,
+                                           wheel_torque=self.applied.wheel_torque)
+        np.maximum(self.peak, np.sqrt(np.sum(self.applied.per_kind**2, -1)), out=self.peak)
+        self.linearisation = None
+        self.timing["contact"] += time.perf_counter() - t0
 
     def _apply_stops(self, s: BodyStates, forces: np.ndarray) -> None:
         """The tensioner's travel stops from the (predicted) states ``s``: their force on

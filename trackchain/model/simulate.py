@@ -32,6 +32,9 @@ class RunResult:
     steps: int
     wall_s: float
     timing: dict[str, float]  # wall s in the pre-step work: state, contact, loads, record
+    # Exudyn's Newton statistics: iterations and Jacobian computations over the run
+    newton_iterations: int = 0
+    jacobians: int = 0
 
     @property
     def completed(self) -> bool:
@@ -43,7 +46,9 @@ class RunResult:
 
     @property
     def contact_s(self) -> float:
-        """Wall seconds of the contact evaluation (numpy, all links at once)."""
+        """Wall seconds of the contact evaluation (all links at once; with the implicit
+        coupling also its Jacobians, linearisation, the links' objects set and the settling
+        of the applied forces)."""
         return self.timing["contact"]
 
     @property
@@ -163,9 +168,10 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
                                  "cause: contact penetration too deep for the step size "
                                  "(reduce dt)")
                 return False
+            r.settle_applied(coords)  # implicit coupling: the forces that acted at k h
             take_record(k, coords)
             set_drive(r.veh, t_next)  # the drive constraint holds at the step's end
-            r.apply_contact(s, h)
+            r.apply_contact(s, h, coords)
         except KeyboardInterrupt:
             state["fail"] = f"interrupted by the user (Ctrl-C) at t = {k * h:.5f} s"
             return False
@@ -188,7 +194,9 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
         ok, message = False, state["fail"]
     ok = ok and state["done"] == steps
     if ok:
-        take_record(steps, r.current_coordinates())  # the final state, at t_end
+        coords = r.current_coordinates()
+        r.settle_applied(coords)
+        take_record(steps, coords)  # the final state, at t_end
     if bar is not None:
         bar.update(state["done"] - bar.n)
         bar.close()
@@ -208,4 +216,8 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
     t3 = time.perf_counter()
     r.timing["record"] += t2 - t1
     r.timing["every_step"] += t3 - t2
-    return RunResult(record, state["done"], t3 - t0, dict(r.timing))
+    solver = r.mbs.sys.get("dynamicSolver")  # Exudyn keeps the solver it ran
+    it = getattr(solver, "it", None)
+    return RunResult(record, state["done"], t3 - t0, dict(r.timing),
+                     int(getattr(it, "newtonStepsCount", 0)),
+                     int(getattr(it, "newtonJacobiCount", 0)))
