@@ -319,7 +319,6 @@ def bench_tolerance(t_end: float, tolerances: Sequence[float] = (1e-7, 1e-6, 1e-
     against the run at the tightest tolerance, and the wall time of each; over ``t_end`` s,
     short enough that round-off has not yet grown into a different chaotic realisation (the
     step-halving window). The loosest tolerance within every bound is reported."""
-    import numpy as np
 
     from trackchain.model.simulate import run
     from trackchain.params import with_changes
@@ -331,15 +330,12 @@ def bench_tolerance(t_end: float, tolerances: Sequence[float] = (1e-7, 1e-6, 1e-
         res = run(with_changes(base, simulation__newton_tolerance=tol), t_end=t_end,
                   progress=False)
         rec = res.record
-        peaks = rec.contact.force_peak.max(axis=0)
         runs[tol] = {"wall_s": res.wall_s, "solver_s": res.solver_s,
                      "completed": res.completed,
                      "speed": float(rec.bodies.velocity[-1, rec.body_row(2), 0]),
                      "path": rec.bodies.position[:, rec.body_row(50)],
                      "residual_m": float(joint_residual(rec).max()),
-                     "median_peak_N": {k: float(np.median(peaks[j][peaks[j] > 0]))
-                                       for j, k in enumerate(rec.kinds)
-                                       if (peaks[j] > 0).any()}}
+                     "median_peak_N": _median_peaks(rec)}
     ref = runs[min(runs)]
     out = {"t_end_s": t_end, "reference_tolerance": min(runs), "runs": {}}
     # the round-off floor: the reference tolerance, every body shifted by 1e-9 m (seeds 1, 2)
@@ -349,31 +345,23 @@ def bench_tolerance(t_end: float, tolerances: Sequence[float] = (1e-7, 1e-6, 1e-
     for seed in (1, 2):
         rec = run(with_changes(base, simulation__newton_tolerance=min(runs)), t_end=t_end,
                   progress=False, perturbation=Perturbation(seed, 1e-9)).record
-        pk = rec.contact.force_peak.max(axis=0)
-        med = {k: float(np.median(pk[j][pk[j] > 0])) for j, k in enumerate(rec.kinds)
-               if (pk[j] > 0).any()}
-        spread.append({
-            "chassis_speed_change": abs(float(rec.bodies.velocity[-1, rec.body_row(2), 0])
-                                        / ref["speed"] - 1),
-            "link50_path_max_difference_m": float(np.abs(
-                rec.bodies.position[:, rec.body_row(50)] - ref["path"]).max()),
-            "median_peak_change": {k: med.get(k, 0.0) / v - 1
-                                   for k, v in ref["median_peak_N"].items()}})
+        change = _changes(rec.info.completed,
+                          float(rec.bodies.velocity[-1, rec.body_row(2), 0]),
+                          rec.bodies.position[:, rec.body_row(50)], _median_peaks(rec),
+                          ref["speed"], ref["path"], ref["median_peak_N"])
+        del change["within_bounds"]
+        spread.append(change)
     out["roundoff_spread"] = spread
     within = []
     for tol, r in runs.items():
-        dv = abs(r["speed"] / ref["speed"] - 1)
-        dp = float(np.abs(r["path"] - ref["path"]).max())
-        dk = {k: r["median_peak_N"].get(k, 0.0) / v - 1 for k, v in ref["median_peak_N"].items()}
-        ok = r["completed"] and dv <= 0.005 and dp <= 1e-3 and max(map(abs, dk.values())) <= 0.05
-        if ok:
+        change = _changes(r["completed"], r["speed"], r["path"], r["median_peak_N"],
+                          ref["speed"], ref["path"], ref["median_peak_N"])
+        if change["within_bounds"]:
             within.append(tol)
         out["runs"][f"{tol:g}"] = {
             "wall_s_per_simulated_s": round(r["wall_s"] / t_end, 3),
             "solver_s_per_simulated_s": round(r["solver_s"] / t_end, 3),
-            "chassis_speed_change": dv, "link50_path_max_difference_m": dp,
-            "median_peak_change": dk, "joint_residual_m": r["residual_m"],
-            "within_bounds": ok}
+            **change, "joint_residual_m": r["residual_m"]}
     out["loosest_within_bounds"] = max(within) if within else None
     return out
 
@@ -388,7 +376,6 @@ def _coupling_run(params, t_end: float, dt: float) -> dict:
 
     res = run(params, t_end=t_end, dt=dt, progress=False)
     rec, w = res.record, res.wall_split()
-    peaks = rec.contact.force_peak.max(axis=0)
     t = rec.time
     sel = t > params.simulation.settle_time + params.drive.ramp_time
     ch = rec.body_row(2)
@@ -400,24 +387,40 @@ def _coupling_run(params, t_end: float, dt: float) -> dict:
            "chassis_speed_mps": float(rec.bodies.velocity[-1, ch, 0]),
            "chassis_acceleration_mps2": float(np.polyfit(t[sel], rec.bodies.velocity[sel, ch, 0],
                                                          1)[0]) if sel.sum() > 2 else 0.0,
-           "median_peak_N": {k: float(np.median(peaks[j][peaks[j] > 0]))
-                             for j, k in enumerate(rec.kinds) if (peaks[j] > 0).any()},
+           "median_peak_N": _median_peaks(rec),
            "contact_ranking": contact_ranking(rec.contact.force_peak, rec.kinds)}
     return out, rec.bodies.position[:, rec.body_row(params.track.reference_link)]
 
 
-def _against(run_: dict, path, ref: dict, ref_path) -> dict:
-    """``run_``'s changes against ``ref`` by the speed issue's bounds: chassis speed (the
-    final one), link 50's path (largest distance), median per-link peaks per kind."""
+def _median_peaks(rec) -> dict:
+    """Per contact kind met, the median over the links that met it of each link's largest
+    force over every step (N): impact peaks converge in distribution, not link by link."""
     import numpy as np
 
-    dv = abs(run_["chassis_speed_mps"] / ref["chassis_speed_mps"] - 1)
+    peaks = rec.contact.force_peak.max(axis=0)
+    return {k: float(np.median(peaks[j][peaks[j] > 0])) for j, k in enumerate(rec.kinds)
+            if (peaks[j] > 0).any()}
+
+
+def _changes(completed: bool, speed: float, path, medians: dict, ref_speed: float, ref_path,
+             ref_medians: dict) -> dict:
+    """A run's changes against a reference run by the speed issue's bounds (chassis speed
+    within 0.5 %, link 50's path within 1 mm, median per-link peaks per kind within 5 %)."""
+    import numpy as np
+
+    dv = abs(speed / ref_speed - 1)
     dp = float(np.abs(path - ref_path).max()) if len(path) == len(ref_path) else float("nan")
-    dk = {k: run_["median_peak_N"].get(k, 0.0) / v - 1 for k, v in ref["median_peak_N"].items()}
+    dk = {k: medians.get(k, 0.0) / v - 1 for k, v in ref_medians.items()}
     return {"chassis_speed_change": dv, "link50_path_max_difference_m": dp,
             "median_peak_change": dk,
-            "within_bounds": bool(run_["completed"] and dv <= 0.005 and dp <= 1e-3
+            "within_bounds": bool(completed and dv <= 0.005 and dp <= 1e-3
                                   and max(map(abs, dk.values())) <= 0.05)}
+
+
+def _against(run_: dict, path, ref: dict, ref_path) -> dict:
+    """``run_``'s :func:`_changes` against ``ref`` (both :func:`_coupling_run`'s)."""
+    return _changes(run_["completed"], run_["chassis_speed_mps"], path, run_["median_peak_N"],
+                    ref["chassis_speed_mps"], ref_path, ref["median_peak_N"])
 
 
 def bench_coupling(t_end: float, full_t_end: float = 0.0) -> dict:

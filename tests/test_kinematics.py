@@ -52,3 +52,21 @@ def test_omega_body_is_g_bar_times_the_rates():
     e = ep / np.linalg.norm(ep, axis=1, keepdims=True)
     np.testing.assert_allclose(omega_body(ep, ep_t), np.einsum("nij,nj->ni", G_bar(e), ep_t),
                                rtol=1e-13, atol=1e-13)
+
+
+def test_g_global_is_a_g_bar_and_gives_omega_global():
+    """G = A G-bar (both map theta_dot to the angular velocity), G G^T = 4 I, G theta = 0."""
+    from trackchain.kinematics import G_global
+
+    rng = np.random.default_rng(5)
+    ep = rng.normal(size=(20, 4))
+    ep_t = rng.normal(size=(20, 4))
+    e = ep / np.linalg.norm(ep, axis=1, keepdims=True)
+    G = G_global(ep)
+    np.testing.assert_allclose(G, rotation_from_ep(ep) @ G_bar(e), atol=1e-13)
+    np.testing.assert_allclose(G @ np.swapaxes(G, 1, 2), np.broadcast_to(4 * np.eye(3),
+                                                                           (20, 3, 3)),
+                               atol=1e-13)
+    np.testing.assert_allclose((G @ e[:, :, None])[..., 0], 0, atol=1e-14)
+    np.testing.assert_allclose((G @ ep_t[:, :, None])[..., 0], omega_global(ep, ep_t),
+                               rtol=1e-13, atol=1e-13)

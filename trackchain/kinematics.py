@@ -30,6 +30,16 @@ def G_bar(ep: np.ndarray) -> np.ndarray:
                          np.stack([-e3, e2, -e1, e0], -1)], -2)
 
 
+def G_global(ep: np.ndarray) -> np.ndarray:
+    """G (..., 3, 4): global angular velocity = G theta_dot (see :func:`omega_global`), for
+    Euler parameters ep (..., 4), normalised first; G G^T = 4 I."""
+    e = ep / np.linalg.norm(ep, axis=-1, keepdims=True)
+    e0, e1, e2, e3 = np.moveaxis(e, -1, 0)
+    return 2 * np.stack([np.stack([-e1, e0, -e3, e2], -1),
+                         np.stack([-e2, e3, e0, -e1], -1),
+                         np.stack([-e3, -e2, e1, e0], -1)], -2)
+
+
 def omega_global(ep: np.ndarray, ep_t: np.ndarray) -> np.ndarray:
     """Angular velocity (..., 3) rad/s in global components, 2 G theta_dot with the global
     G = [[-e1, e0, -e3, e2], [-e2, e3, e0, -e1], [-e3, -e2, e1, e0]] (= A G-bar theta_dot).

@@ -18,9 +18,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.model.test_contact_kernel import _moving, _pressed_wheels, _rotations
+from tests.model.test_contact_kernel import everything_at_once
 from trackchain.errors import ParameterError
-from trackchain.kinematics import omega_global, rotation_from_ep
+from trackchain.kinematics import G_global, omega_global, rotation_from_ep
 from trackchain.model import contact_jacobian as cj
 from trackchain.model.contact import BodyStates, ContactModel
 from trackchain.model.coupling import Runner
@@ -42,22 +42,6 @@ def setup():
     return r.contact, numba, s.take(r.rows_links), s.take(r.rows_wheels), r
 
 
-def _contact_state(rng, links: BodyStates, wheels: BodyStates, model: ContactModel,
-                   still: bool = False):
-    """Links pressed into the road and shifted sideways, wheels pressed onto the rails (as
-    test_contact_kernel's "everything at once"); ``still``: nothing moves."""
-    n = len(links.R)
-    R = links.R - np.outer(rng.uniform(0, 2e-3, n), [0, 1, 0])
-    R += links.A[:, :, 2] * rng.uniform(-0.009, 0.009, n)[:, None]
-    R += rng.normal(size=R.shape) * 5e-4
-    L = BodyStates(R, _rotations(rng, n, 3e-3) @ links.A, links.v, links.w)
-    W = _pressed_wheels(rng, links, wheels, 1.5e-3, model)
-    if still:
-        z = np.zeros_like(L.v)
-        return BodyStates(L.R, L.A, z, z), BodyStates(W.R, W.A, z[: len(W.R)], z[: len(W.R)])
-    return _moving(rng, L, 1.0), _moving(rng, W, 10.0)
-
-
 def _one_link(links: BodyStates, i: int, direction: int, eps: float) -> BodyStates:
     """``links`` with link i alone moved by eps in ``direction`` (as cj.perturbed)."""
     moved = cj.perturbed(links, direction, eps)
@@ -75,7 +59,7 @@ def test_all_links_at_once_is_link_by_link(setup, seed):
     own error."""
     model, _, links, wheels, _ = setup
     rng = np.random.default_rng(seed)
-    L, W = _contact_state(rng, links, wheels, model)
+    L, W = everything_at_once(rng, links, wheels, model)
     base = model.evaluate(L, W, P.simulation.dt)
     J = cj.link_jacobians(lambda x: model.evaluate(x, W, P.simulation.dt), L, base).per_kind
     active = np.flatnonzero(np.any(base.link_force != 0, 1))
@@ -98,7 +82,7 @@ def test_all_links_at_once_is_link_by_link(setup, seed):
 @given(seed=SEEDS)
 def test_compiled_jacobians_equal_numpy(setup, seed):
     model, numba, links, wheels, _ = setup
-    L, W = _contact_state(np.random.default_rng(seed), links, wheels, model)
+    L, W = everything_at_once(np.random.default_rng(seed), links, wheels, model)
     a = model.jacobians(L, W, P.simulation.dt, model.evaluate(L, W, P.simulation.dt)).per_kind
     b = numba.jacobians(L, W, P.simulation.dt, numba.evaluate(L, W, P.simulation.dt)).per_kind
     assert np.abs(a).max() > 1e6  # N/m: contact stiffness
@@ -111,7 +95,7 @@ def _generalized_force(model, q: np.ndarray, qt: np.ndarray, W: BodyStates) -> n
     ep = q[:, 3:]
     L = BodyStates(q[:, :3], rotation_from_ep(ep), qt[:, :3], omega_global(ep, qt[:, 3:]))
     cf = model.evaluate(L, W, P.simulation.dt)
-    G = cj.g_global(ep)
+    G = G_global(ep)
     return np.concatenate([cf.link_force, (np.swapaxes(G, 1, 2) @ cf.link_torque[:, :, None])[
         ..., 0]], 1), cf
 
@@ -124,7 +108,7 @@ def test_blocks_are_minus_the_derivative_in_exudyn_coordinates(setup, seed):
     2 |tau|)."""
     model, _, links, wheels, r = setup
     rng = np.random.default_rng(seed)
-    L, W = _contact_state(rng, links, wheels, model, still=True)
+    L, W = everything_at_once(rng, links, wheels, model, still=True)
     q = np.empty((len(L.R), 7))
     q[:, :3] = L.R
     from scipy.spatial.transform import Rotation
@@ -198,7 +182,7 @@ def test_wheel_reactions_conserve_momentum(setup, compiled):
     is the change of their moment about the origin (to first order in the motion)."""
     model, _, links, wheels, r = setup
     rng = np.random.default_rng(7)
-    L, W = _contact_state(rng, links, wheels, model)
+    L, W = everything_at_once(rng, links, wheels, model)
     cf = model.evaluate(L, W, P.simulation.dt)
     jac = model.jacobians(L, W, P.simulation.dt, cf)
     q = np.concatenate([L.R, np.tile([1.0, 0, 0, 0], (len(L.R), 1))], 1)
@@ -224,7 +208,7 @@ def test_wheel_reactions_conserve_momentum(setup, compiled):
 def test_compiled_linearisation_equals_numpy(setup, seed):
     model, _, links, wheels, r = setup
     rng = np.random.default_rng(seed)
-    L, W = _contact_state(rng, links, wheels, model)
+    L, W = everything_at_once(rng, links, wheels, model)
     cf = model.evaluate(L, W, P.simulation.dt)
     jac = model.jacobians(L, W, P.simulation.dt, cf)
     n = len(L.R)

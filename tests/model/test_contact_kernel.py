@@ -292,15 +292,26 @@ def test_the_bump_road(setup, seed, dt, height, length, start):
 def test_everything_at_once(setup, seed, dt):
     """All the perturbations together, the bodies moving fast or slowly."""
     numpy_model, numba_model, links, wheels = setup
-    rng = np.random.default_rng(seed)
+    L, W = everything_at_once(np.random.default_rng(seed), links, wheels, numpy_model)
+    assert_same(numpy_model, numba_model, L, W, dt)
+
+
+def everything_at_once(rng, links: BodyStates, wheels: BodyStates, model: ContactModel,
+                       still: bool = False) -> tuple[BodyStates, BodyStates]:
+    """Links pressed up to 2 mm into the road, shifted sideways beyond the side stops and
+    turned by up to 3 mrad, wheels pressed onto the rails; moving fast or slowly, or with
+    ``still`` at rest. (Also the states of tests/model/test_contact_jacobian.py.)"""
     n = len(links.R)
     R = links.R - np.outer(rng.uniform(0, 2e-3, n), [0, 1, 0])
     R += links.A[:, :, 2] * rng.uniform(-0.009, 0.009, n)[:, None]
     R += rng.normal(size=R.shape) * 5e-4
-    L = _moving(rng, BodyStates(R, _rotations(rng, n, 3e-3) @ links.A, links.v, links.w),
-                1.0)
-    W = _moving(rng, _pressed_wheels(rng, links, wheels, 1.5e-3, numpy_model), 10.0)
-    assert_same(numpy_model, numba_model, L, W, dt)
+    L = BodyStates(R, _rotations(rng, n, 3e-3) @ links.A, links.v, links.w)
+    if still:
+        W = _pressed_wheels(rng, links, wheels, 1.5e-3, model)
+        return (BodyStates(L.R, L.A, np.zeros_like(L.v), np.zeros_like(L.w)),
+                BodyStates(W.R, W.A, np.zeros_like(W.v), np.zeros_like(W.w)))
+    L = _moving(rng, L, 1.0)
+    return L, _moving(rng, _pressed_wheels(rng, links, wheels, 1.5e-3, model), 10.0)
 
 
 def test_runner_passes_the_backend():

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from trackchain.kinematics import G_global
 from trackchain.model.contact import BodyStates, ContactForces
 
 # forward-difference steps: position m, rotation rad, velocity m/s, angular velocity rad/s
@@ -97,16 +98,6 @@ def link_jacobians(evaluate: Callable[[BodyStates], ContactForces], links: BodyS
     return LinkJacobians(J)
 
 
-def g_global(ep: np.ndarray) -> np.ndarray:
-    """G (n, 3, 4), omega = G theta_dot in global components, for Euler parameters (n, 4)
-    (normalised first); G G^T = 4 I."""
-    e = ep / np.linalg.norm(ep, axis=-1, keepdims=True)
-    e0, e1, e2, e3 = np.moveaxis(e, -1, 0)
-    return 2 * np.stack([np.stack([-e1, e0, -e3, e2], -1),
-                         np.stack([-e2, e3, e0, -e1], -1),
-                         np.stack([-e3, -e2, e1, e0], -1)], -2)
-
-
 def generalized_blocks(J: np.ndarray, ep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Each link's contact stiffness and damping (n, 7, 7) in its Exudyn coordinates
     (position, Euler parameters), K = -dQ/dq, D = -dQ/dq_t, from ``J`` (n, 6, 12) and the
@@ -114,7 +105,7 @@ def generalized_blocks(J: np.ndarray, ep: np.ndarray) -> tuple[np.ndarray, np.nd
     force of a global force and torque), delta rotation = G delta theta, delta omega =
     G delta theta_t; the terms of G's own change (tau dG^T/dtheta, omega's dG/dtheta theta_t)
     are left out: they are of the order of the torque, not of the contact stiffness."""
-    G = g_global(ep)
+    G = G_global(ep)
     Gt = np.swapaxes(G, 1, 2)
 
     def block(Jc: np.ndarray) -> np.ndarray:  # -T Jc S, T = diag(I, G^T), S = diag(I, G)
@@ -160,8 +151,7 @@ def wheel_of_contact(cf: ContactForces, wheels_R: np.ndarray, wheel_kind: np.nda
 
     nk, nl = cf.per_kind.shape[:2]
     ns = len(wheel_kind)
-    P = np.stack([application_points(cf.per_kind[k], cf.moments[k], cf.link_R)
-                  for k in range(nk)]).reshape(nk, 2, n, 1, 3)
+    P = application_points(cf.per_kind, cf.moments, cf.link_R).reshape(nk, 2, n, 1, 3)
     dist = np.linalg.norm(P - wheels_R.reshape(1, 2, 1, ns, 3), axis=-1)  # (nk, 2, n, ns)
     ss = CONTACT_KINDS.index("side_stop")
     allowed = (wheel_kind[None, :] == np.arange(nk)[:, None]) | (np.arange(nk) == ss)[:, None]
@@ -233,7 +223,7 @@ def linearise(base: ContactForces, jac: LinkJacobians, q_lin: np.ndarray,
     else:
         K, D = generalized_blocks(jac.total, q_lin[:, 3:])
         force = (K @ (q_lin - q_ref)[:, :, None] + D @ qt_lin[:, :, None])[..., 0]
-        G = g_global(q_lin[:, 3:])
+        G = G_global(q_lin[:, 3:])
         wheel_of = wheel_of_contact(base, wheels_R, wheel_kind, n)
     return K, D, force, Linearisation(base, jac, G, q_lin, qt_lin, wheel_of, wheels_R)
 

@@ -26,9 +26,9 @@ def linearise(J, q_lin, q_ref, qt_lin, K, D, force, G):
     S = diag(I, G)); force (n, 7) = K (q_lin - q_ref) + D qt_lin."""
     n = J.shape[0]
     S = np.zeros((6, 7))
+    JS = np.empty((6, 7))
     for i in range(n):
         _g_global(q_lin[i, 3:], G[i])
-        S[:, :] = 0.0
         for a in range(3):
             S[a, a] = 1.0
             for b in range(4):
@@ -36,18 +36,18 @@ def linearise(J, q_lin, q_ref, qt_lin, K, D, force, G):
         for half in range(2):
             out = K if half == 0 else D
             c0 = 6 * half
-            # JS = J[:, c0:c0+6] S (6 x 7)
-            for r in range(7):
+            for m in range(6):  # J S (6 x 7), the position or velocity columns of J
                 for c in range(7):
                     acc = 0.0
-                    for m in range(6):
-                        js = 0.0
-                        for t in range(6):
-                            js += J[i, m, c0 + t] * S[t, c]
-                        tr = (1.0 if r == m else 0.0) if r < 3 else (
-                            G[i, m - 3, r - 3] if m >= 3 else 0.0)
-                        acc += tr * js
-                    out[i, r, c] = -acc
+                    for t in range(6):
+                        acc += J[i, m, c0 + t] * S[t, c]
+                    JS[m, c] = acc
+            for c in range(7):  # -T (J S): the force rows as they are, G^T of the moment's
+                for r in range(3):
+                    out[i, r, c] = -JS[r, c]
+                for r in range(4):
+                    out[i, 3 + r, c] = -(G[i, 0, r] * JS[3, c] + G[i, 1, r] * JS[4, c]
+                                         + G[i, 2, r] * JS[5, c])
         for r in range(7):
             acc = 0.0
             for c in range(7):
