@@ -186,7 +186,7 @@ def test_other_roller_counts_run_end_to_end(tmp_path, capsys, rollers):
                  "--no-progress"]) == 0
     first_link = 3 + wheels
     assert main(["postprocess", str(out), "--modes", "2", "--link", str(first_link + 27),
-                 "--no-progress"]) == 0
+                 "--stress", "modal", "--no-progress"]) == 0
     assert main(["figures", str(out), "--link", str(first_link + 27), "--no-progress"]) == 0
     rec = read_results(out / "results.h5")
     assert rec.bodies.position.shape[1] == c["bodies"] - 1

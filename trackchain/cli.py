@@ -202,7 +202,19 @@ def _add_postprocess(sub) -> None:
     p.add_argument("dir", help="run folder holding results.h5")
     p.add_argument("--link", type=int, default=50, help="link number (a right- or left-chain "
                    "link, 23-106 for the paper vehicle)")
-    p.add_argument("--modes", type=int, default=10, help="elastic modes (1-10, Table II)")
+    p.add_argument("--modes", type=int, default=10, help="elastic modes of the paper's "
+                   "route (1-10, Table II)")
+    p.add_argument("--stress", choices=("corrected", "modal"), default="corrected",
+                   help="the reported stress: corrected (default: the inertia-relief static "
+                   "FE response at each instant plus the dynamic part of --stress-modes "
+                   "modes; its static stress is that static response) or modal (the paper's "
+                   "route on the free-free modes; static P = Q / omega^2); the paper's "
+                   "route is reported beside the corrected one")
+    p.add_argument("--stress-modes", type=int, default=None, metavar="N",
+                   help="dynamic modes of the corrected stress (1-1000, default 80)")
+    p.add_argument("--reference", action="store_true", help="also the full-FE reference "
+                   "stress (the whole FE model under the same loads, every mode: about "
+                   "2 min for the paper mesh) and each route's error against it")
     p.add_argument("--force", action="store_true", help="overwrite existing postproc files")
     p.add_argument("--fatigue", action="store_true", help="also the fatigue damage of every "
                    "element of the link: rainflow counting and Miner's sum with the run's "
@@ -216,7 +228,9 @@ def cmd_postprocess(args: argparse.Namespace) -> int:
     from trackchain.jobs import postprocess_job
 
     s = postprocess_job(args.dir, args.link, args.modes, args.force,
-                        progress=not args.no_progress, fatigue=args.fatigue)
+                        progress=not args.no_progress, fatigue=args.fatigue,
+                        stress=args.stress, stress_modes=args.stress_modes,
+                        reference=args.reference)
     if args.fatigue:
         f = s["fatigue"]
         print(json.dumps({"elements": s["elements"], "fatigue": {

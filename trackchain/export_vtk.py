@@ -96,6 +96,7 @@ class LinkStress:
     time: np.ndarray
     P: np.ndarray
     every: np.ndarray | None = None  # (n, L, M) in ``links`` order
+    every_modes: np.ndarray | None = None  # (M, E * 6) of ``every`` (default flat_modes)
 
     @property
     def n_elements(self) -> int:
@@ -114,17 +115,20 @@ class LinkStress:
         w = (t - ts[j]) / (ts[j + 1] - ts[j])
         return (1 - w) * self.P[j] + w * self.P[j + 1]
 
-    def von_mises(self, P: np.ndarray) -> np.ndarray:
-        """Von Mises stress (..., E) Pa for modal coordinates P (..., M)."""
+    def von_mises(self, P: np.ndarray, flat: np.ndarray | None = None) -> np.ndarray:
+        """Von Mises stress (..., E) Pa for coefficients P (..., M) of the shapes ``flat``
+        (default ``flat_modes``)."""
         from trackchain.fe_link.stress import von_mises
 
-        s = (P @ self.flat_modes).reshape(P.shape[:-1] + (self.n_elements, 6))
+        flat = self.flat_modes if flat is None else flat
+        s = (P @ flat).reshape(P.shape[:-1] + (self.n_elements, 6))
         return von_mises(s)
 
     def at(self, i: int, t: float) -> np.ndarray:
         """(L, E) Pa at record i (time t): NaN for the links without stress."""
         L, E = len(self.links), self.n_elements
-        out = (self.von_mises(self.every[i]) if self.every is not None
+        every_modes = self.flat_modes if self.every_modes is None else self.every_modes
+        out = (self.von_mises(self.every[i], every_modes) if self.every is not None
                else np.full((L, E), np.nan))
         li = int(np.flatnonzero(self.links == self.link)[0])
         P = self.modal_at(t)
@@ -161,9 +165,31 @@ def link_stress(rec, pp, stress: str = "link", where: str | Path = POSTPROC) -> 
                                   f"{RESULTS}")
         order = [int(np.flatnonzero(a.links == b)[0]) for b in links]
         every = a.P_dynamic[:, order]
-    return LinkStress(int(pp.info.link), pp.info.forcing, links,
-                      sm.reshape(n_modes, -1), np.asarray(pp.time),
-                      np.asarray(pp.modal_coordinates.dynamic), every)
+    flat, P = sm.reshape(n_modes, -1), np.asarray(pp.modal_coordinates.dynamic)
+    if pp.corrected is not None:  # the reported stress: the corrected route's coefficients
+        flat, P = _corrected(fe, pp, where)
+    return LinkStress(int(pp.info.link), pp.info.forcing, links, flat, np.asarray(pp.time),
+                      P, every, sm.reshape(n_modes, -1))
+
+
+def _corrected(fe, pp, where) -> tuple[np.ndarray, np.ndarray]:
+    """Shapes (m, E * 6) and coefficients (n, m) of the corrected stress of postproc.h5's
+    ``corrected/`` (static stresses of the load components, then the stress modes), checked
+    against its named elements' stresses."""
+    from trackchain.postproc.link_stress import stress_model
+
+    c = np.hstack([pp.corrected.load_components, pp.corrected.dynamic_part])
+    model = stress_model(fe, pp.corrected.dynamic_part.shape[1])
+    shapes = np.concatenate([model.basis.stresses, model.stress_modes])
+    if shapes.shape[0] != c.shape[1]:
+        raise FileFormatError(f"{where}: corrected/ holds {c.shape[1]} coefficients, the "
+                              f"run's link model {shapes.shape[0]}")
+    named = np.einsum("tm,mpi->tpi", c, shapes[:, list(pp.picks.elements)])
+    scale = max(float(np.abs(pp.picks.stress_dynamic).max(initial=0.0)), 1.0)
+    if not np.allclose(named, pp.picks.stress_dynamic, rtol=0, atol=1e-6 * scale):
+        raise FileFormatError(f"{where}: corrected/ does not give its picks' stresses with "
+                              "the run's link model (another mesh or parameters)")
+    return shapes.reshape(len(shapes), -1), c
 
 
 # --------------------------------------------------------------------------------------------

@@ -115,13 +115,16 @@ def _read_run(run_dir: Path, link: int):
 
 def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
                     force: bool = False, progress: bool = False,
-                    fatigue: bool = False) -> dict:
+                    fatigue: bool = False, stress: str = "corrected",
+                    stress_modes: int | None = None, reference: bool = False) -> dict:
     """``postproc.h5`` and ``postproc_summary.json`` in ``run_dir`` from its results.h5;
     with ``fatigue`` also the fatigue damage of every element of the link (rainflow and
-    Miner with the run's ``[fatigue]`` S-N curve; docs/model.md section 18)."""
+    Miner with the run's ``[fatigue]`` S-N curve; docs/model.md section 18), of the
+    reported ``stress`` route; with ``reference`` the full-FE reference (section 13)."""
     from trackchain.io.results import write_postproc
     from trackchain.postproc.pipeline import (
         STAGES,
+        check_stress_options,
         coupled_summary,
         postprocess_link,
         snapshot_summary,
@@ -130,6 +133,7 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
     )
 
     run_dir = Path(run_dir)
+    check_stress_options(stress, stress_modes)  # bad options before any work
     targets = [run_dir / POSTPROC, run_dir / POSTPROC_SUMMARY]
     if any(p.exists() for p in targets):
         if not force:
@@ -137,21 +141,27 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
                              "them")
         for p in derived_files(run_dir):  # the old post-processing and figures drawn from it
             p.unlink()
-    bar = _bar(progress, "postprocess", 3 + len(STAGES) + int(fatigue))
+    bar = _bar(progress, "postprocess", 3 + len(STAGES) + int(fatigue) + int(reference))
     bar.set_postfix_str("reading results")
     rec = _read_run(run_dir, link)
+    if stress == "corrected" or reference:
+        from trackchain.postproc.pipeline import require_every_step
+
+        require_every_step(rec, link, "the corrected stress" if stress == "corrected"
+                           else "the full-FE reference")
 
     def stage(name: str) -> None:
         bar.update(1)
         bar.set_postfix_str(name)
 
-    post = postprocess_link(rec, link, n_modes, all_links=True, stage=stage)
+    post = postprocess_link(rec, link, n_modes, all_links=True, stage=stage, stress=stress,
+                            stress_modes=stress_modes, reference=reference)
     s = {"run_id": rec.info.run_id, **summary(post),
          "static_snapshots": snapshot_summary(post)}
     stage("forcing by the output-step records")
     if post.forcing != "records":  # the same link driven by the 1 ms records, to compare
         s["elements_output_step_forcing"] = summary(postprocess_link(
-            rec, link, n_modes, forcing="records"))["elements"]
+            rec, link, n_modes, forcing="records", stress="modal"))["elements"]
     coupled = coupled_summary(rec, s)
     if coupled is not None:  # an ffrf run's flexible link: its stresses in the coupled run
         s["coupled"] = coupled
@@ -265,7 +275,9 @@ def reproduce_job(out_dir: str | Path, quick: bool = False, progress: bool = Tru
     lap("simulate")
     post = None
     if summary["completed"]:
-        post = postprocess_job(out, link, force=True, progress=progress, fatigue=True)
+        # the full-FE reference (about 100 s) beside the reported stress; not in a quick run
+        post = postprocess_job(out, link, force=True, progress=progress, fatigue=True,
+                               reference=not quick)
     lap("postprocess")
     figures_job(out, link, progress=progress)
     modes = analyse_link(params.link, "paper", 10)

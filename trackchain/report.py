@@ -206,23 +206,71 @@ def contact_table(s: dict) -> Table:
     return t
 
 
+AMPLIFIED = 1.05  # a dynamic/static ratio above this counts as dynamic amplification
+
+
 def stress_table(post: dict) -> Table:
-    """Dynamic against static stress of the named elements (Fig. 27-29)."""
+    """Dynamic against static stress of the named elements (Fig. 27-29), by the reported
+    route, with the paper's route beside it."""
+    route = post.get("stress_route", {"route": "modal"})
+    corrected = route["route"] == "corrected"
+    how = (f"corrected stress ({route['dynamic_modes']} modes and the full static stress "
+           "sigma_qs) over sigma_qs" if corrected else "the paper's route: ten free-free "
+           "modes, static P = Q / omega^2")
     t = Table(f"Dynamic versus static stress of link {post['link']} (Fig. 27-29; forcing: "
-              f"{post['forcing']})")
+              f"{post['forcing']}; {how})")
+    paper_route = post.get("elements_paper_route", {})
     for name, e in post["elements"].items():
         r = e["ratio_dynamic_static"]
+        reason = "peak over the run, driven by every step's loads"
+        p = paper_route.get(name)
+        if p and p["ratio_dynamic_static"]:
+            reason += (f"; the paper's route gives {p['peak_dynamic_Pa'] / 1e6:.1f} / "
+                       f"{p['peak_static_Pa'] / 1e6:.1f} MPa = {p['ratio_dynamic_static']:.2f}")
+        amplified = r is not None and r > AMPLIFIED
+        if r is not None and not amplified:
+            reason = ("the peak is essentially static (dynamic within "
+                      f"{100 * (AMPLIFIED - 1):.0f} % of static); " + reason)
         t.rows.append(Row(f"{name.replace('_', ' ')} ({e['measure'].replace('_', ' ')})",
                           "dynamic above static (the static approach is not conservative)",
                           f"{e['peak_dynamic_Pa'] / 1e6:.1f} / {e['peak_static_Pa'] / 1e6:.1f}"
                           f" MPa = {r:.2f}" if r else "no static stress",
-                          "", _verdict(r is not None and r > 1.0),
-                          "peak over the run, modal equations driven by every step's loads"))
+                          "", _verdict(amplified), reason))
     pr = post.get("peak_ratio_over_elements")
     if pr:
-        t.rows.append(Row("every element: peak von Mises ratio min / median / max", "",
-                          f"{pr['min']:.2f} / {pr['median']:.2f} / {pr['max']:.2f}", "",
-                          "reported", ""))
+        pp = post.get("peak_ratio_over_elements_paper_route")
+        t.rows.append(Row("every element: peak von Mises ratio min / median / max "
+                          "(median of the stressed elements)", "",
+                          f"{pr['min']:.2f} / {pr['median']:.2f} / {pr['max']:.2f} "
+                          f"({pr.get('median_stressed', float('nan')):.2f})", "", "reported",
+                          "" if not pp else f"the paper's route: {pp['min']:.2f} / "
+                          f"{pp['median']:.2f} / {pp['max']:.2f} "
+                          f"({pp['median_stressed']:.2f})"))
+    return t
+
+
+def reference_table(post: dict) -> Table:
+    """The reported and the paper's route against the full-FE reference (beyond the
+    paper: postprocess --reference)."""
+    ref = post["reference"]
+    t = Table(f"The stress routes against the full-FE reference (beyond the paper; link "
+              f"{post['link']}, the whole FE model under the same loads, {ref['method']}: "
+              f"{ref['modes']} modes)")
+    routes = [k[len("error_"):] for k in next(iter(ref["elements"].values()))
+              if k.startswith("error_")]
+    for name, e in ref["elements"].items():
+        errs = ", ".join(f"{r} {100 * e[f'error_{r}']:+.1f} %" for r in routes)
+        t.rows.append(Row(f"{name.replace('_', ' ')}: reference peak", "",
+                          f"{e['peak_reference_Pa'] / 1e6:.1f} MPa", errs, "reported",
+                          "each route's peak against the reference's"))
+    o = ref["over_elements"]
+    for r in routes:
+        q = o[r]
+        t.rows.append(Row(f"{r} route over the {o['n_elements']} stressed elements: peak / "
+                          "reference, median (min - max)", "",
+                          f"{q['median']:.3f} ({q['min']:.2f} - {q['max']:.2f})", "",
+                          "reported", "elements whose reference peak is above 20 % of the "
+                          "largest"))
     return t
 
 
@@ -283,7 +331,10 @@ def build_report(summary: dict, post: dict | None, modes: dict, counts: dict, pa
               table2(modes, paper, post["damping_ratio"] if post else None),
               vehicle_table(summary, veh), contact_table(summary)]
     if post is not None:
-        tables += [stress_table(post), modal_force_table(post)]
+        tables += [stress_table(post)]
+        if post.get("reference"):
+            tables.append(reference_table(post))
+        tables.append(modal_force_table(post))
         if post.get("fatigue"):
             tables.append(fatigue_table(post["fatigue"]))
     intro = ("Campanelli, Shabana & Choi, \"Chain vibration and dynamic stress in "

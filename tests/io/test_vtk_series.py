@@ -162,7 +162,7 @@ def test_every_record_of_a_records_forced_link_reaches_each_elements_peak(run_di
     d = tmp_path / "run"
     d.mkdir()
     shutil.copy(run_dir / "results.h5", d)
-    post = postprocess_link(rec, 50, 3, all_links=True, forcing="records")
+    post = postprocess_link(rec, 50, 3, all_links=True, forcing="records", stress="modal")
     write_postproc(d / "postproc.h5", to_record(post, rec.info.run_id, {}))
     s = export_vtk(d, every=1)
     assert s["frames"] == len(rec.time) and s["von_mises"]["forcing"] == "records"

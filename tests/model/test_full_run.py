@@ -153,3 +153,26 @@ def test_mode_1_at_the_engagement_comes_from_the_joints_out_of_plane_loads(full)
     tt = rec.time
     assert m[(tt > 0.4) & (tt < 0.5)].max() < 1e-2  # N m: the chains still symmetric
     assert m[(tt > 1.0) & (tt < 1.5)].max() > 10.0
+
+
+def test_stress_routes_against_the_full_fe_reference(full):
+    """docs/model.md section 13 on the paper run: the full-FE reference (every mode of the
+    paper mesh) is converged in the sense that 800 modes and the static rest move the named
+    peaks by < 0.5 %; the corrected route (80 modes) is within 5 % of it at the named
+    elements and at the median over the stressed elements, and converges in the mode
+    count; the paper's ten-mode route misses a fifth of the pin region's peak."""
+    from trackchain.postproc.stress_routes import stress_routes
+
+    rec, _, _ = full
+    s = stress_routes(rec, 50, counts=(10, 40, 80), convergence_counts=(800,)).summary
+    assert all(abs(e) < 0.005 for e in s["reference"]["fewer_modes"][800]["named_error"]
+               .values())
+    r = s["routes"]
+    for e in r["corrected_80"]["named_error"].values():
+        assert abs(e) < 0.05
+    assert abs(r["corrected_80"]["over_elements"]["median"] - 1) < 0.05
+    worst = {n: max(abs(e) for e in r[f"corrected_{n}"]["named_error"].values())
+             for n in (10, 40, 80)}
+    assert worst[80] < worst[10] and worst[40] < worst[10]
+    assert r["modal_10"]["named_error"]["element_865_pin_region"] < -0.15
+    assert s["static"]["sigma_qs_over_paper_static"]["element_865_pin_region"] > 1.5

@@ -48,8 +48,9 @@ def test_nodal_forces_of_a_rigid_link_are_self_equilibrated(saved):
     """All nodal forces of link 50 (contact and joint wrenches spread on their node sets,
     gravity, inertia and centrifugal with the consistent mass) sum to zero force and moment."""
     from trackchain.fe_link.link import build_link
+    from trackchain.fe_link.loads import distribute_wrench
     from trackchain.kinematics import rotation_from_ep
-    from trackchain.postproc.modal_forces import KIND_SETS, distribute_wrench
+    from trackchain.postproc.modal_forces import KIND_SETS
 
     params = load_params()
     fe = build_link(params.link, "coarse")

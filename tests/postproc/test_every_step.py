@@ -88,9 +88,25 @@ def test_duhamel_of_every_step_forcing_matches_an_ode_solution(rec):
 def test_forcing_of_a_link_not_recorded_every_step_is_refused(rec):
     from trackchain.errors import ParameterError
 
-    assert postprocess_link(rec, 30, 2).forcing == "records"
+    assert postprocess_link(rec, 30, 2, stress="modal").forcing == "records"
     with pytest.raises(ParameterError, match="link = 30: not recorded at every step"):
-        postprocess_link(rec, 30, 2, forcing="every_step")
+        postprocess_link(rec, 30, 2, forcing="every_step", stress="modal")
+    # the corrected stress and the reference need every step's loads: the refusal names
+    # the option that records them
+    for kw in ({}, {"stress": "modal", "reference": True}):
+        with pytest.raises(ParameterError, match="link = 30: .*--record-links"):
+            postprocess_link(rec, 30, 2, **kw)
+    with pytest.raises(ParameterError, match="forcing = records"):
+        postprocess_link(rec, 50, 2, forcing="records")
+
+
+def test_a_reference_that_would_not_fit_is_refused_before_the_work(rec, monkeypatch):
+    from trackchain.errors import ParameterError
+    from trackchain.postproc import link_stress
+
+    monkeypatch.setattr(link_stress, "available_memory_bytes", lambda: 2**30)
+    with pytest.raises(ParameterError, match="mesh 'paper'.*more than 80 % of the 1.0 GiB"):
+        postprocess_link(rec, 50, 2, stress="modal", reference=True)
 
 
 def test_links_at_the_chain_ends_recorded_every_step(tmp_path, capsys):

@@ -190,7 +190,7 @@ def test_element_damage_from_modes_in_chunks_is_that_of_the_full_histories(sn):
     e = 5
     assert full.damage[e] == pytest.approx(
         F.miner_damage(F.signed_measure(stress[:, e], sn.measure), sn), rel=1e-12)
-    dyn, sta, ratio, ratio_nc = F.link_damage(P, 0.5 * P, modes, sn)
+    dyn, sta, ratio, ratio_nc = F.link_damage((P, modes), (0.5 * P, modes), sn)
     np.testing.assert_allclose(ratio_nc, F.damage_ratio(dyn.damage_no_cutoff,
                                                         sta.damage_no_cutoff))
     np.testing.assert_allclose(ratio, F.damage_ratio(dyn.damage, sta.damage))

@@ -7,8 +7,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from trackchain.fe_link.link import build_link, link_modes
+from trackchain.fe_link.loads import distribute_wrench
 from trackchain.params import load_params
-from trackchain.postproc.modal_forces import ModalLink, distribute_wrench, modal_forces
+from trackchain.postproc.modal_forces import ModalLink, modal_forces
 
 P = load_params()
 

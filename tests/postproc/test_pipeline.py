@@ -52,7 +52,7 @@ def test_postprocess_command(run_dir, capsys):
         assert f["all_links/P_dynamic"].shape == (n_out, 84, 4)  # every link
         assert f["all_links/modal_forces/contact"].shape == (n_out, 84, 4)
         li = list(f["all_links/links"][()]).index(50)
-        by_records = postprocess_link(rec, 50, 4, forcing="records")
+        by_records = postprocess_link(rec, 50, 4, forcing="records", stress="modal")
         np.testing.assert_allclose(f["all_links/P_dynamic"][:, li], by_records.P_dynamic,
                                    rtol=1e-12, atol=1e-18)
     assert set(s["elements_output_step_forcing"]) == set(s["elements"])
@@ -89,3 +89,72 @@ def test_postprocess_refuses_foreign_or_incomplete_files(tmp_path, run_dir, caps
         del f["contact/moment_global"]
     assert main(["postprocess", str(d2)]) == 2
     assert "missing dataset contact/moment_global" in capsys.readouterr().err
+
+
+def test_corrected_stress_on_the_run(run_dir, monkeypatch):
+    """The corrected route on the run's own loads: its modal forces are the post-processor's
+    (Q = c W^T, 1e-9); its static stress sigma_qs at a few steps equals an independent
+    static solve of the same nodal loads (balanced by their rigid-body inertia, the link
+    held by six statically determinate supports: the same stress as any other such
+    support); the full-FE reference (here 60 modes and the static rest) is stored and
+    summarised beside the routes."""
+    import scipy.sparse.linalg as spla
+
+    from trackchain.fe_link.link import build_link
+    from trackchain.fe_link.loads import distribute_wrench
+    from trackchain.fe_link.reduced import rigid_modes
+    from trackchain.fe_link.stress import element_stresses
+    from trackchain.postproc import link_stress as ls
+    from trackchain.postproc.equilibrium import link_reactions
+    from trackchain.postproc.pipeline import link_loads, reference_summary
+
+    monkeypatch.setattr(ls, "DENSE_REFERENCE_DOFS", 0)
+    monkeypatch.setattr(ls, "REFERENCE_MODES", 60)
+    rec = read_results(run_dir / "results.h5")
+    post = postprocess_link(rec, 50, 4, stress_modes=20, reference=True)
+    assert post.stress_route == "corrected" and post.stress_modes == 20
+    Q = sum(post.modal_forces[g] for g in ("contact", "joints", "gravity", "inertia",
+                                           "centrifugal"))
+    src = rec.every_step
+    fe = build_link(rec.params.link, "paper")
+    ld = link_loads(src, link_reactions(src), src.link_index(50), fe.props.center_of_mass,
+                    rec.params.link.geometry.pitch)
+    model = ls.stress_model(fe, 4)
+    np.testing.assert_allclose(ls.load_components(ld) @ model.W.T, Q,
+                               atol=1e-9 * np.abs(Q).max())
+    # sigma_qs against an independent solve
+    nodes = fe.mesh.nodes - fe.props.center_of_mass
+    R = rigid_modes(nodes)
+    n = len(nodes)
+    a, b, c = (int(np.argmin(np.linalg.norm(nodes - p, axis=1))) for p in
+               ([-0.1, 0, -0.2], [0.1, 0, -0.2], [0, 0, 0.2]))
+    fixed = [3 * a, 3 * a + 1, 3 * a + 2, 3 * b + 1, 3 * b + 2, 3 * c + 1]
+    free = np.setdiff1d(np.arange(3 * n), fixed)
+    Kf = fe.K[free][:, free].tocsc()
+    picks = list(post.picks.values())
+    for i in (len(post.time) // 3, len(post.time) - 1):
+        At = ld.A[i].T
+        f = np.zeros((n, 3))
+        for set_name, F, Mo in ld.wrenches.values():
+            idx = np.asarray(fe.mesh.node_sets[set_name])
+            Fb, Mb = At @ F[i], At @ Mo[i]
+            centroid = nodes[idx].mean(0)
+            f[idx] += distribute_wrench(nodes[idx], Fb, Mb - np.cross(centroid, Fb))
+        w = ld.w_body[i]
+        f = f.ravel() - fe.M @ np.cross(w, np.cross(w, nodes)).ravel()
+        f_bal = f - fe.M @ R @ np.linalg.solve(R.T @ (fe.M @ R), R.T @ f)
+        u = np.zeros(3 * n)
+        u[free] = spla.spsolve(Kf, f_bal[free])
+        direct = element_stresses(fe.mesh.nodes, fe.mesh.hexes, fe.D, u)[picks]
+        qs = post.histories[1].at(picks)[i]
+        np.testing.assert_allclose(qs, direct, atol=1e-6 * np.abs(direct).max())
+    assert np.allclose(post.stress_static, post.histories[1].at(picks))
+    r = reference_summary(post)
+    assert r["method"] == "60 modes and the static rest"
+    assert set(r["elements"]["element_865_pin_region"]) == {
+        "peak_reference_Pa", "error_corrected", "error_modal"}
+    # 20 corrected modes of 60: the named elements' peaks within a few per cent, the
+    # paper's four-mode route far off at the pin region
+    for e in r["elements"].values():
+        assert abs(e["error_corrected"]) < 0.05
+    assert abs(r["elements"]["element_865_pin_region"]["error_modal"]) > 0.2

@@ -232,3 +232,26 @@ def test_bench_coupling_small(tmp_path):
     final = data["final_configuration"]
     assert final["contact_coupling"] == "lagged" and final["dt_s"] == 2.5e-4
     assert final["whole_run"]["wall_s_per_simulated_s"] > 0
+
+
+def test_stress_routes_small(tmp_path, capsys):
+    """A 0.02 s run (link 50 recorded every step) on the coarse mesh with a quick reference
+    (60 modes and the static rest): every route reported against it; with all 60 modes the
+    corrected route is the reference itself."""
+    from trackchain.jobs import checked_params, simulate_job
+    from trackchain.params import load_params
+
+    run = tmp_path / "run"
+    simulate_job(checked_params(load_params(), 0.02, None), run, progress=False)
+    mod = load("stress_routes")
+    assert mod.main([str(run), "--mesh", "coarse", "--reference-modes", "60", "--counts",
+                     "5,60", "--convergence", "20,40"]) == 0
+    s = json.loads((run / "stress_routes.json").read_text())
+    assert s["reference"]["method"] == "60 modes and the static rest"
+    assert set(s["reference"]["fewer_modes"]) == {"20", "40"}
+    assert set(s["routes"]) == {"modal_5", "corrected_5", "modal_60", "corrected_60"}
+    for e in s["routes"]["corrected_60"]["named_error"].values():
+        assert abs(e) < 1e-9
+    assert (run / "stress_routes.png").stat().st_size > 0
+    assert mod.main([str(run), "--link", "30"]) == 2  # not recorded at every step
+    assert "--record-links" in capsys.readouterr().err

@@ -329,3 +329,17 @@ def convergence_study(link: Link, mesh_name: str = "paper", levels: int = 2,
                       "limit_if_order_1_hz": F[-1] - (F[-2] - F[-1]),
                       "limit_if_order_2_hz": F[-1] - (F[-2] - F[-1]) / 3.0}
     return out
+
+
+def refined_link(link, levels: int, mesh_name: str = "paper"):
+    """The :class:`trackchain.fe_link.link.LinkFE` of the link meshed at ``mesh_name`` and
+    subdivided ``levels`` times (same geometry and density; node sets and picks carried by
+    :func:`subdivide`), named ``<mesh_name>-r<levels>``."""
+    from trackchain.fe_link.link import LinkFE
+
+    base = build_link_mesh(link.geometry, link.mesh.get(mesh_name))
+    props = mass_properties(base, link.mass)
+    mesh = subdivide(base, levels)
+    D = hex8.elasticity_matrix(link.material.youngs_modulus, link.material.poisson_ratio)
+    K, M = assemble(mesh, D, props.density, link.mesh.formulation)
+    return LinkFE(f"{mesh_name}-r{levels}", mesh, D, K, M, mass_properties(mesh, link.mass))

@@ -119,6 +119,20 @@ def modal_damping_ratios(n_modes: int) -> np.ndarray:
     return np.asarray(percent[:n_modes], float) / 100.0
 
 
+MAX_STRESS_MODES = 1000  # the most modes a stress route may be asked for (--stress-modes)
+
+
+def extended_damping_ratios(n_modes: int) -> np.ndarray:
+    """Damping ratios (n_modes,) for any number of modes: Table II's for the first ten, and
+    for higher modes (which Table II did not measure) the mean of its ten ratios (0.19 %), a
+    constant-ratio (structural) damping; the choice is stated in docs/model.md section 13."""
+    if not (isinstance(n_modes, (int, np.integer)) and not isinstance(n_modes, bool)
+            and n_modes >= 1):
+        raise ParameterError(f"modes = {n_modes!r}: must be an integer >= 1")
+    table = modal_damping_ratios(10)
+    return np.concatenate([table, np.full(max(n_modes - 10, 0), table.mean())])[:n_modes]
+
+
 @dataclass(frozen=True)
 class LinkAnalysis:
     """Result of the free-free modal analysis of the link (consistent and lumped mass)."""

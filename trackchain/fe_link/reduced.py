@@ -82,17 +82,9 @@ def wrench_loads(nodes: np.ndarray, idx: np.ndarray, n_wrenches: int = 5) -> np.
     moments about x, y (and z with 6) of 1 N m about the set's centroid) spread on node set
     ``idx`` as the least-squares rigid (RBE3-like) distribution of the post-processor
     (``distribute_wrench``)."""
-    from trackchain.postproc.modal_forces import distribute_wrench
+    from trackchain.fe_link.loads import set_wrench_loads
 
-    pts = nodes[idx]
-    E = np.eye(3)
-    f = np.zeros((3 * len(nodes), n_wrenches))
-    for j in range(n_wrenches):
-        F, M = (E[j], np.zeros(3)) if j < 3 else (np.zeros(3), E[j - 3])
-        nodal = distribute_wrench(pts, F, M)
-        for a in range(3):
-            f[3 * idx + a, j] = nodal[:, a]
-    return f
+    return set_wrench_loads(nodes, idx)[:, :n_wrenches]
 
 
 def attachment_modes(K: sp.spmatrix, M: sp.spmatrix, nodes: np.ndarray, loads: np.ndarray

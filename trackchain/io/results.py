@@ -25,9 +25,11 @@ from trackchain.io.schema import (
     FORMAT_VERSION,
     POSTPROC_FORMAT,
     RESULTS_FORMAT,
+    CorrectedRecord,
     FatigueRecord,
     FlexibleRecord,
     PostprocRecord,
+    ReferenceRecord,
     RunRecord,
     attribute_names,
     build,
@@ -232,10 +234,15 @@ def _check_flexible(path, info, sub: dict | None, times: np.ndarray) -> Flexible
     return build(FlexibleRecord, sub, None)
 
 
+# the optional groups of postproc.h5: group -> record (a PostprocRecord field of that name)
+POSTPROC_SUBS = {"fatigue": FatigueRecord, "corrected": CorrectedRecord,
+                 "reference": ReferenceRecord}
+
+
 def write_postproc(path: str | Path, record: PostprocRecord) -> Path:
     """Write the post-processing of a link to ``path`` (HDF5) atomically, with its fatigue
     damage (``record.fatigue``, if computed) under ``fatigue/``."""
-    subs = {"fatigue": record.fatigue} if record.fatigue is not None else None
+    subs = {g: getattr(record, g) for g in POSTPROC_SUBS if getattr(record, g) is not None}
     return _write(path, POSTPROC_FORMAT, record, subs)
 
 
@@ -243,14 +250,20 @@ def read_postproc(path: str | Path) -> PostprocRecord:
     """The post-processing record of a postproc file, every dataset checked (``fatigue/``
     too, if present: its per-element arrays must match the elements of ``elements/``)."""
     arrays, values, info_cls, subs = _read(path, POSTPROC_FORMAT, PostprocRecord, "postproc",
-                                           {"fatigue": FatigueRecord})
-    fatigue = None
-    if "fatigue" in subs:
-        ne = len(arrays["elements/peak_von_mises_dynamic"])
-        if len(subs["fatigue"]["damage_dynamic"]) != ne:
-            raise FileFormatError(f"{path}: dataset fatigue/damage_dynamic has "
-                                  f"{len(subs['fatigue']['damage_dynamic'])} elements, "
-                                  f"elements/ has {ne}")
-        fatigue = build(FatigueRecord, subs["fatigue"], None)
-    return dataclasses.replace(build(PostprocRecord, arrays, info_cls(**values)),
-                               fatigue=fatigue)
+                                           POSTPROC_SUBS)
+    ne = len(arrays["elements/peak_von_mises_dynamic"])
+    shape = arrays["picks/stress_dynamic"].shape
+    n_t = len(arrays["time"])
+    for group, name, expect in (("fatigue", "damage_dynamic", (ne,)),
+                                ("reference", "peak_von_mises", (ne,)),
+                                ("reference", "stress", shape),
+                                ("corrected", "load_components", (n_t, None)),
+                                ("corrected", "dynamic_part", (n_t, None))):
+        got = subs[group][name].shape if group in subs else None
+        if got is not None and (len(got) != len(expect) or any(
+                e is not None and g != e for g, e in zip(got, expect))):
+            raise FileFormatError(f"{path}: dataset {group}/{name} has shape {got}, expected "
+                                  f"{expect} (as time, elements/ and picks/)")
+    built = {g: build(cls, subs[g], None) if g in subs else None
+             for g, cls in POSTPROC_SUBS.items()}
+    return dataclasses.replace(build(PostprocRecord, arrays, info_cls(**values)), **built)

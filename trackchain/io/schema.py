@@ -265,8 +265,14 @@ class Picks:
     names: np.ndarray = ds(("P",), "", "", "named elements (the paper's 865, 834, 1354)", "str")
     elements: np.ndarray = ds(("P",), "", "", "their element indices in the paper mesh", "int")
     stress_dynamic: np.ndarray = ds(("n", "P", 6), "Pa", "link", "element-centre stress, Voigt "
-                                    "xx, yy, zz, xy, yz, zx, dynamic")
-    stress_static: np.ndarray = ds(("n", "P", 6), "Pa", "link", "the same, static approach")
+                                    "xx, yy, zz, xy, yz, zx, dynamic, the reported route "
+                                    "(summary stress_route)")
+    stress_static: np.ndarray = ds(("n", "P", 6), "Pa", "link", "the same, static: sigma_qs "
+                                   "(corrected route) or the paper's static approach")
+    stress_modal_dynamic: np.ndarray = ds(("n", "P", 6), "Pa", "link", "the paper's route "
+                                          "(the modes of modal_coordinates), dynamic")
+    stress_modal_static: np.ndarray = ds(("n", "P", 6), "Pa", "link", "the paper's static "
+                                         "approach, P = (contact + joints + gravity) / w^2")
     node_displacement_dynamic: np.ndarray = ds(("n", 3), "m", "link", "displacement of the "
                                                "pin-region node (the paper's 696), dynamic")
     node_displacement_static: np.ndarray = ds(("n", 3), "m", "link", "the same, static")
@@ -283,7 +289,12 @@ class Reactions:
 class Elements:
     peak_von_mises_dynamic: np.ndarray = ds(("E",), "Pa", "", "peak over time of each "
                                             "element's von Mises stress, dynamic")
-    peak_von_mises_static: np.ndarray = ds(("E",), "Pa", "", "the same, static approach")
+    peak_von_mises_static: np.ndarray = ds(("E",), "Pa", "", "the same, static (as "
+                                           "picks/stress_static)")
+    peak_von_mises_modal_dynamic: np.ndarray = ds(("E",), "Pa", "", "the same, the paper's "
+                                                  "route, dynamic")
+    peak_von_mises_modal_static: np.ndarray = ds(("E",), "Pa", "", "the paper's static "
+                                                 "approach")
 
 
 @dataclass(frozen=True)
@@ -349,6 +360,36 @@ class FatigueRecord:
 
 
 @dataclass(frozen=True)
+class CorrectedRecord:
+    """The corrected (reported) stress history of the post-processed link as coefficients
+    (``corrected/`` in postproc.h5, with ``--stress corrected``; docs/model.md section 13):
+    sigma(t) = sum_j c_j(t) sigma_j + sum_k (P_k - Q_k / w_k^2)(t) sigma_k, the static
+    stresses sigma_j of the load components (fe_link.quasi_static.component_names) and the
+    stress modes sigma_k of the first K free-free modes, both recomputed from the FE link."""
+
+    load_components: np.ndarray = ds(("n", "J"), "N, N m, rad^2/s^2", "link", "the loads' "
+                                     "generalized components c_j: per node set force and "
+                                     "moment about the centre of mass, then the centrifugal "
+                                     "coefficients")
+    dynamic_part: np.ndarray = ds(("n", "K"), "kg^0.5 m", "", "P_k - Q_k / w_k^2 of the "
+                                  "first K free-free modes (Duhamel, extended Table II "
+                                  "damping)")
+
+
+@dataclass(frozen=True)
+class ReferenceRecord:
+    """The full-FE reference stress of the post-processed link (``reference/`` in
+    postproc.h5, written by ``postprocess --reference``; docs/model.md section 13): the
+    whole FE model under the same every-step loads, in every mode (or many modes and the
+    static rest; summary ``reference.method``)."""
+
+    stress: np.ndarray = ds(("n", "P", 6), "Pa", "link", "element-centre stress of the named "
+                            "elements (picks/names)")
+    peak_von_mises: np.ndarray = _per_element("Pa", "peak over time of each element's von "
+                                              "Mises stress")
+
+
+@dataclass(frozen=True)
 class PostprocInfo:
     run_id: str = attr("", "run id of the results.h5 this file was computed from", "str")
     link: int = attr("", "the post-processed link", "int")
@@ -378,6 +419,10 @@ class PostprocRecord:
     snapshots: Snapshots = group()
     # the fatigue damage per element (``fatigue/``, postprocess --fatigue); None without it
     fatigue: FatigueRecord | None = field(default=None, metadata={"sub_record": True})
+    # the corrected stress's coefficients (``corrected/``, --stress corrected); None with modal
+    corrected: CorrectedRecord | None = field(default=None, metadata={"sub_record": True})
+    # the full-FE reference (``reference/``, postprocess --reference); None without it
+    reference: ReferenceRecord | None = field(default=None, metadata={"sub_record": True})
 
 
 # --------------------------------------------------------------------------------------------
@@ -579,6 +624,18 @@ elements; damage per history (the run's `fatigue.duration_s` in the summary), S-
 
 {markdown_table(FatigueRecord)}
 
+Datasets under `corrected/` (`postprocess --stress corrected`, the default; model.md section
+13), `J` the 39 load components, `K` the corrected route's dynamic modes (80 by default):
+the reported stress history as coefficients, which `export-vtk` turns back into every
+element's stress with the FE link's static stresses and stress modes:
+
+{markdown_table(CorrectedRecord)}
+
+Datasets under `reference/` (`postprocess --reference` only; model.md section 13), the
+full-FE reference stress under the same loads:
+
+{markdown_table(ReferenceRecord)}
+
 ## summary.json and postproc_summary.json
 
 `summary.json` (written with results.h5, also after a failed run): `run_id`, `t_end`, `dt`,
@@ -607,11 +664,21 @@ and the ground force peak on the links over the bump against the flat-road peak 
 `frequencies_hz`, `damping_ratio`, the Newton-Euler residuals of the links of the forcing
 record (links 49-51 with every-step forcing, every link with the 1 ms records;
 `newton_euler_force_residual_N`, `newton_euler_moment_residual_Nm`, against
-`peak_joint_force_N` of the same links), `elements` (per named element: the paper's measure,
-peak dynamic and static values and their ratio, and the peak von Mises stresses),
-`elements_output_step_forcing` (the same with the link driven by the 1 ms records, with
-every-step forcing only), `modal_force_share` (rms share of each force group),
-`all_links_peak_modal_ratio`, `peak_ratio_over_elements` and `static_snapshots` (per kind:
+`peak_joint_force_N` of the same links), `stress_route` (the reported route: `route`
+corrected or modal, its `dynamic_modes`, and what its `static` stress is), `elements` (per
+named element, by the reported route: the paper's measure, peak dynamic and static values
+and their ratio, and the peak von Mises stresses), with the corrected route also
+`elements_paper_route` (the same by the paper's ten-mode route and its static approach) and
+`peak_ratio_over_elements_paper_route`, `elements_output_step_forcing` (the paper's route
+with the link driven by the 1 ms records, with every-step forcing only: compare it with
+`elements_paper_route`), `modal_force_share` (rms share of each force group),
+`all_links_peak_modal_ratio`, `peak_ratio_over_elements` (peak dynamic over peak static von
+Mises of every element: min, median, max, and `median_stressed` over the elements whose
+static peak is above 20 % of the largest), with `--reference` `reference` (`method`,
+`modes`, per named element the reference's peak and `error_<route>`, each route's peak over
+the reference's minus one, and `over_elements`: per route the median, min and max of peak
+over reference over the elements whose reference peak is above 20 % of the largest) and
+`static_snapshots` (per kind:
 `time_s`, `force_N`, `peak_von_mises_Pa`). With `postprocess --fatigue` also `fatigue`: the
 S-N curve used (`sn_curve`: the `[fatigue]` parameters, the stress being the amplitude, and
 the counting), `duration_s` of the history the damage is for, per named element

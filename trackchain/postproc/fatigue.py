@@ -225,37 +225,31 @@ class LinkFatigue:
     forcing: str
 
 
-def link_damage(P_dynamic: np.ndarray, P_static: np.ndarray, stress_modes: np.ndarray,
-                sn: Fatigue, measure: str | None = None
+def link_damage(dynamic: tuple, static: tuple, sn: Fatigue, measure: str | None = None
                 ) -> tuple[ElementDamage, ElementDamage, np.ndarray, np.ndarray]:
     """Dynamic and static damage of every element and their ratios (:func:`damage_ratio`)
-    with and without the cut-off, from the dynamic and static modal coordinates
-    (n_steps, K) and the stress modes."""
-    dyn = modal_element_damage(P_dynamic, stress_modes, sn, measure)
-    sta = modal_element_damage(P_static, stress_modes, sn, measure)
+    with and without the cut-off, from the dynamic and static stress histories, each
+    (coefficients (n_steps, m), shapes (m, ne, 6) Pa): sigma(t) = coefficients @ shapes
+    (modal coordinates and stress modes, or any route of postproc.link_stress)."""
+    dyn = modal_element_damage(*dynamic, sn, measure)
+    sta = modal_element_damage(*static, sn, measure)
     return (dyn, sta, damage_ratio(dyn.damage, sta.damage),
             damage_ratio(dyn.damage_no_cutoff, sta.damage_no_cutoff))
 
 
-def link_fatigue(post, params, mesh: str = "paper") -> LinkFatigue:
-    """The fatigue damage of the link of ``post`` (:class:`postproc.pipeline.LinkPost`, its
-    modes computed on ``mesh`` from ``params.link``) with ``params.fatigue``. The stress
-    modes are computed again (the link's FE model and modes, about a second) and checked
-    against the post-processing's stresses of the named elements."""
-    from trackchain.fe_link.link import build_link, link_modes, link_stress_modes
-
-    n_modes = post.P_dynamic.shape[1]
-    fe = build_link(params.link, mesh)
-    modes = link_modes(fe, n_modes)
-    sm = link_stress_modes(fe, modes)
-    named = np.einsum("tk,kei->tei", post.P_dynamic, sm[:, list(post.picks.values())])
+def link_fatigue(post, params) -> LinkFatigue:
+    """The fatigue damage of the link of ``post`` (:class:`postproc.pipeline.LinkPost`) with
+    ``params.fatigue``, from the reported route's dynamic and static stress histories
+    (``post.histories``: the corrected stress and sigma_qs by default), checked against the
+    post-processing's stresses of the named elements."""
+    dyn_h, sta_h = post.histories
+    named = dyn_h.at(list(post.picks.values()))
     scale = max(float(np.abs(post.stress_dynamic).max(initial=0.0)), 1.0)
-    if not (np.allclose(modes.frequencies_hz, post.frequencies_hz, rtol=1e-9)
-            and np.allclose(named, post.stress_dynamic, rtol=0.0, atol=1e-9 * scale)):
-        raise ValueError("link_fatigue: the link's stress modes differ from the "
-                         "post-processing's (another mesh or parameters)")
-    dyn, sta, ratio, ratio_nc = link_damage(post.P_dynamic, post.P_static, sm,
-                                            params.fatigue)
+    if not np.allclose(named, post.stress_dynamic, rtol=0.0, atol=1e-9 * scale):
+        raise ValueError("link_fatigue: the stress histories differ from the "
+                         "post-processing's stresses of the named elements")
+    dyn, sta, ratio, ratio_nc = link_damage((dyn_h.coefficients, dyn_h.shapes),
+                                            (sta_h.coefficients, sta_h.shapes), params.fatigue)
     return LinkFatigue(post.link, dyn, sta, ratio, ratio_nc, dict(post.picks),
                        float(post.time[-1] - post.time[0]), params.fatigue, post.forcing)
 

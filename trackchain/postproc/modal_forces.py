@@ -25,19 +25,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from trackchain.fe_link.link import LinkFE
+from trackchain.fe_link.loads import distribute_wrench  # noqa: F401 (re-exported)
 from trackchain.kinematics import GRAVITY
 
 KIND_SETS = {"sprocket": "bushing_surface", "rollers": "rail_tops", "carrier": "rail_tops",
              "idler": "rail_tops", "ground": "ground_points", "side_stop": "rail_tops"}
-
-
-def distribute_wrench(points: np.ndarray, F: np.ndarray, M: np.ndarray) -> np.ndarray:
-    """Nodal forces (..., N, 3) on ``points`` (N, 3) with resultant F (..., 3) and moment M
-    (..., 3) about the points' centroid."""
-    r = points - points.mean(0)
-    J = np.einsum("ni,ni->", r, r) * np.eye(3) - r.T @ r
-    a = np.einsum("ij,...j->...i", np.linalg.pinv(J), M)  # pinv: collinear sets carry no M_axial
-    return F[..., None, :] / len(points) + np.cross(a[..., None, :], r)
 
 
 @dataclass(frozen=True)

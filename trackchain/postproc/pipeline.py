@@ -1,9 +1,13 @@
 """The post-processing of one link of a saved run: reactions, modal forces by origin, modal
 response (dynamic) and the static approach, element stresses (docs/model.md sections 9-13).
 
-Dynamic: P'' + 2 zeta w P' + w^2 P = Q with all origins (Duhamel, exact recurrence).
-Static (the paper's comparison): P = Q / w^2 with the contact, joint and gravity forces only
-(no inertia or centrifugal terms).
+The paper's route (``modal``): P'' + 2 zeta w P' + w^2 P = Q with all origins (Duhamel, exact
+recurrence) on the first ten free-free modes; its static approach P = Q / w^2 with the
+contact, joint and gravity forces only (no inertia or centrifugal terms).
+The reported stress (``corrected``, docs/model.md section 13): the inertia-relief static FE
+response sigma_qs to the loads at each instant plus the dynamic part of 80 modes
+(mode acceleration); its static stress is sigma_qs. Both are computed; the summary gives
+the paper's route beside the reported one, and optionally the full-FE reference.
 """
 
 from __future__ import annotations
@@ -20,19 +24,23 @@ from trackchain.fe_link.link import (
     link_stress_modes,
     modal_damping_ratios,
 )
+from trackchain.fe_link.quasi_static import component_names
 from trackchain.fe_link.stress import paper_measure, von_mises
 from trackchain.io import schema as s
 from trackchain.io.schema import RunRecord
 from trackchain.kinematics import rotation_from_ep
 from trackchain.params import ParameterError
+from trackchain.postproc import link_stress as ls
 from trackchain.postproc.equilibrium import link_reactions, newton_euler_residual
+from trackchain.postproc.link_stress import LinkLoads
 from trackchain.postproc.modal_forces import KIND_SETS, ModalLink, modal_forces
 from trackchain.postproc.modal_response import duhamel_recursive
 from trackchain.postproc.static_fe import clamped_static_von_mises
 
 SNAPSHOT_KINDS = ("sprocket", "idler")  # the paper's Fig. 21 and 22
 STAGES = ("FE link and modes", "joint reactions", "stresses", "every link",
-          "static snapshots")  # of postprocess_link with all_links
+          "static snapshots", "corrected stresses")  # of postprocess_link with all_links
+# (and "full-FE reference" with reference)
 
 STATIC_ORIGINS = ("contact", "joints", "gravity")
 
@@ -65,12 +73,21 @@ class LinkPost:
     forcing: str  # "every_step" or "records": the loads that drove the modal equations
     all_links: dict | None = None  # groups (N, n_links, K), P_dynamic, P_static, time (N,)
     snapshots: dict | None = None  # kind -> (record index, F (3,), M (3,), von Mises (ne,))
+    # the reported route (stress_dynamic/static, peak_vm_*) and its dynamic modes; the
+    # paper's route's stresses of the named elements (n_t, n_pick, 6) Pa and peaks (ne,)
+    stress_route: str = "modal"
+    stress_modes: int = 0
+    stress_modal_dynamic: np.ndarray | None = None
+    stress_modal_static: np.ndarray | None = None
+    peak_vm_modal_dynamic: np.ndarray | None = None
+    peak_vm_modal_static: np.ndarray | None = None
+    histories: tuple | None = None  # (dynamic, static) StressHistory of the reported route
+    reference: ls.Reference | None = None  # the full-FE reference, if asked for
 
 
-def link_modal_forces(rec: RunRecord, ml: ModalLink, rx, li: int, com: np.ndarray,
-                      pitch: float
-                      ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], np.ndarray]:
-    """Modal forces (n_t, K) of link index ``li``: (groups, single origins, rotation A)."""
+def link_loads(rec: RunRecord, rx, li: int, com: np.ndarray, pitch: float) -> LinkLoads:
+    """The loads on link index ``li`` of ``rec`` (reactions ``rx``): its rotation, rigid
+    motion and the wrenches by origin, each on its node set (``KIND_SETS``, the bores)."""
     link = int(rec.contact.link_number[li])
     row = rec.body_row(link)
     A = rotation_from_ep(rec.bodies.euler_parameters[:, row])
@@ -83,14 +100,22 @@ def link_modal_forces(rec: RunRecord, ml: ModalLink, rx, li: int, com: np.ndarra
     for end, F, M in (("rear", rx.rear_force[:, li], rx.rear_moment[:, li]),
                       ("front", rx.front_force[:, li], rx.front_moment[:, li])):
         wrenches[f"joint_{end}"] = (f"{end}_bore", F, M + np.cross(arm[end], F))
-    Q = modal_forces(ml, A, rec.bodies.acceleration[:, row],
+    return LinkLoads(A, rec.bodies.acceleration[:, row],
                      rec.bodies.angular_velocity_body[:, row],
                      rec.bodies.angular_acceleration_body[:, row], wrenches)
+
+
+def link_modal_forces(rec: RunRecord, ml: ModalLink, rx, li: int, com: np.ndarray,
+                      pitch: float
+                      ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray], np.ndarray]:
+    """Modal forces (n_t, K) of link index ``li``: (groups, single origins, rotation A)."""
+    ld = link_loads(rec, rx, li, com, pitch)
+    Q = modal_forces(ml, ld.A, ld.acc, ld.w_body, ld.alpha_body, ld.wrenches)
     groups = {"contact": sum(v for k, v in Q.items() if k.startswith("contact_")),
               "joints": Q["joint_rear"] + Q["joint_front"],
               "gravity": Q["gravity"], "inertia": Q["inertia"],
               "centrifugal": Q["centrifugal"]}
-    return groups, {k: v for k, v in Q.items() if k.startswith(("contact_", "joint_"))}, A
+    return groups, {k: v for k, v in Q.items() if k.startswith(("contact_", "joint_"))}, ld.A
 
 
 def all_links_modal(rec: RunRecord, ml: ModalLink, rx, com, pitch, omega, zeta
@@ -155,14 +180,53 @@ def forcing_record(rec: RunRecord, link: int, forcing: str = "auto") -> tuple[Ru
     return every, "every_step"
 
 
+def check_stress_options(stress: str, stress_modes: int | None) -> int:
+    """The dynamic mode count of route ``stress`` (``ls.ROUTES``): ``stress_modes`` checked,
+    or the route's default (``ls.STRESS_MODES``)."""
+    if stress not in ls.ROUTES:
+        raise ParameterError(f"stress = {stress!r}: must be one of {', '.join(ls.ROUTES)}")
+    n = ls.STRESS_MODES[stress] if stress_modes is None else stress_modes
+    if not (isinstance(n, (int, np.integer)) and not isinstance(n, bool)
+            and 1 <= n <= ls.MAX_STRESS_MODES):
+        raise ParameterError(f"stress_modes = {n!r}: must lie in [1, {ls.MAX_STRESS_MODES}]")
+    return int(n)
+
+
+def require_every_step(rec: RunRecord, link: int, what: str) -> None:
+    """Refuse ``what`` (the corrected stress, the reference) for a link the run did not
+    record at every step: it needs the loads of every step."""
+    every = rec.every_step
+    recorded = [] if every is None else [int(x) for x in every.contact.link_number]
+    if link not in recorded:
+        have = ", ".join(map(str, recorded)) or "none"
+        raise ParameterError(
+            f"link = {link}: {what} needs the link's loads at every step, and this run "
+            f"recorded links {have} at every step; run again with --record-links including "
+            f"{link} (or post-process with --stress modal, the paper's route)")
+
+
 def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: str = "paper",
-                     all_links: bool = False, stage=None, forcing: str = "auto") -> LinkPost:
+                     all_links: bool = False, stage=None, forcing: str = "auto",
+                     stress: str = "corrected", stress_modes: int | None = None,
+                     reference: bool = False) -> LinkPost:
     """Post-process ``link`` of the run ``rec``, its modal equations driven by the loads of
     ``forcing_record(rec, link, forcing)``; with ``all_links`` also the modal forces and
     coordinates of every link (from the output-step records) and the clamped static
-    snapshots. ``stage(name)``, if given, is called as each of ``STAGES`` starts."""
+    snapshots. ``stage(name)``, if given, is called as each of ``STAGES`` starts.
+
+    ``n_modes`` (1-10) modes carry the paper's route; the reported stress is ``stress``
+    (corrected: sigma_qs plus ``stress_modes`` dynamic modes, default 80; modal: the paper's
+    route itself); ``reference`` adds the full-FE reference (``ls.full_fe_reference``).
+    The corrected stress and the reference need the link's every-step records."""
     stage = stage or (lambda name: None)
     rec.topology.check_link(link)
+    n_stress = check_stress_options(stress, stress_modes)
+    if stress == "corrected" or reference:
+        require_every_step(rec, link, "the corrected stress" if stress == "corrected"
+                           else "the full-FE reference")
+        if forcing == "records":
+            raise ParameterError("forcing = records: the corrected stress and the reference "
+                                 "take the every-step loads; use --stress modal")
     src, used = forcing_record(rec, link, forcing)
     if len(src.time) < 2:
         raise ParameterError(f"results: {len(src.time)} record(s); the modal response needs "
@@ -171,6 +235,10 @@ def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: st
     params = rec.params
     stage("FE link and modes")
     fe = build_link(params.link, mesh)
+    if stress == "corrected":  # what would not fit is refused before the long work
+        ls.check_memory(fe, n_stress, N_COMPONENTS, len(src.time))
+    if reference:
+        ls.check_reference(fe, len(src.time), N_COMPONENTS)
     modes = link_modes(fe, n_modes)  # consistent mass only: no lumped solve needed here
     ml = ModalLink.from_fe(fe, modes)
     li = src.link_index(link)
@@ -201,6 +269,22 @@ def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: st
                  "links": np.asarray(rec.contact.link_number), "time": rec.time}
         stage("static snapshots")
         snaps = static_snapshots(src, fe, li, A)
+    modal = (s_dyn, s_sta, vm_dyn_all, vm_sta_all)
+    histories, ref = (ls.StressHistory(P_dyn, sm), ls.StressHistory(P_sta, sm)), None
+    if stress == "corrected" or reference:
+        stage("corrected stresses")
+        c = ls.load_components(link_loads(src, rx, li, com, pitch))
+        dt = float(t[1] - t[0])
+        if stress == "corrected":
+            model = ls.stress_model(fe, n_stress)
+            histories = (ls.route_stress(model, "corrected", c, dt, load_kind(src)),
+                         ls.route_stress(model, "quasi_static", c, dt))
+            idx = list(picks.values())
+            s_dyn, s_sta = histories[0].at(idx), histories[1].at(idx)
+            vm_dyn_all, vm_sta_all = histories[0].peaks(), histories[1].peaks()
+        if reference:
+            stage("full-FE reference")
+            ref = ls.full_fe_reference(fe, c, dt, picks, load_kind(src))
     node = fe.mesh.picks["node_696_pin_longitudinal"]
     phi_node = modes.shapes.reshape(-1, 3, n_modes)[node]  # (3, K)
     At = np.swapaxes(A, -1, -2)
@@ -209,7 +293,9 @@ def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: st
                     float(np.abs(r_f[1:]).max()), float(np.abs(r_m[1:]).max()), peak_f,
                     P_dyn @ phi_node.T, P_sta @ phi_node.T,
                     np.einsum("tij,tj->ti", At, rx.rear_force[:, li]),
-                    np.einsum("tij,tj->ti", At, rx.front_force[:, li]), used, every, snaps)
+                    np.einsum("tij,tj->ti", At, rx.front_force[:, li]), used, every, snaps,
+                    stress, n_stress if stress == "corrected" else n_modes, *modal,
+                    histories, ref)
 
 
 def element_picks(fe: LinkFE) -> dict[str, int]:
@@ -261,17 +347,17 @@ def summary(post: LinkPost) -> dict:
            "damping_ratio": post.damping.tolist(),
            "newton_euler_force_residual_N": post.ne_force_residual,
            "newton_euler_moment_residual_Nm": post.ne_moment_residual,
-           "peak_joint_force_N": post.peak_joint_force, "elements": {}}
-    for j, name in enumerate(post.picks):
-        measure = paper_measure(name)
-        dyn = float(measure(post.stress_dynamic[:, j]).max())
-        sta = float(measure(post.stress_static[:, j]).max())
-        vm_d = float(von_mises(post.stress_dynamic[:, j]).max())
-        vm_s = float(von_mises(post.stress_static[:, j]).max())
-        out["elements"][name] = {"measure": measure.__name__, "peak_dynamic_Pa": dyn,
-                                 "peak_static_Pa": sta, "ratio_dynamic_static": dyn / sta
-                                 if sta > 0 else None, "peak_von_mises_dynamic_Pa": vm_d,
-                                 "peak_von_mises_static_Pa": vm_s}
+           "peak_joint_force_N": post.peak_joint_force,
+           "stress_route": {"route": post.stress_route, "dynamic_modes": post.stress_modes,
+                            "static": STATIC_MEANING[post.stress_route]},
+           "elements": _named_peaks(post.picks, post.stress_dynamic, post.stress_static)}
+    if post.stress_route != "modal":
+        out["elements_paper_route"] = _named_peaks(post.picks, post.stress_modal_dynamic,
+                                                   post.stress_modal_static)
+        out["peak_ratio_over_elements_paper_route"] = _ratio_spread(
+            post.peak_vm_modal_dynamic, post.peak_vm_modal_static)
+    if post.reference is not None:
+        out["reference"] = reference_summary(post)
     rms = {g: float(np.sqrt(np.mean(post.modal_forces[g] ** 2)))
            for g in ("contact", "joints", "gravity", "inertia", "centrifugal")}
     tot = sum(rms.values()) or 1.0
@@ -283,9 +369,64 @@ def summary(post: LinkPost) -> dict:
             "median": float(np.median(r)), "max": float(r.max()),
             "link_of_max": int(post.all_links["links"][np.unravel_index(r.argmax(),
                                                                          r.shape)[0]])}
-    ratio = post.peak_vm_dynamic / np.maximum(post.peak_vm_static, 1e-300)
-    out["peak_ratio_over_elements"] = {"min": float(ratio.min()), "median": float(
-        np.median(ratio)), "max": float(ratio.max())}
+    out["peak_ratio_over_elements"] = _ratio_spread(post.peak_vm_dynamic, post.peak_vm_static)
+    return out
+
+
+STATIC_MEANING = {
+    "corrected": "sigma_qs, the inertia-relief static FE response to the loads at each instant",
+    "modal": "the paper's static approach, (contact + joints + gravity) / omega^2 on the modes"}
+N_COMPONENTS = len(component_names())  # the load components of the corrected route (39)
+STRESSED = 0.2  # elements above this share of the largest peak enter the spreads
+
+
+def _named_peaks(picks: dict, dynamic: np.ndarray, static: np.ndarray) -> dict:
+    """Per named element: peaks of the paper's measure and of von Mises, dynamic and
+    static, and their ratio; stresses (n_t, n_pick, 6) Pa."""
+    out = {}
+    for j, name in enumerate(picks):
+        measure = paper_measure(name)
+        dyn = float(measure(dynamic[:, j]).max())
+        sta = float(measure(static[:, j]).max())
+        out[name] = {"measure": measure.__name__, "peak_dynamic_Pa": dyn,
+                     "peak_static_Pa": sta, "ratio_dynamic_static": dyn / sta
+                     if sta > 0 else None,
+                     "peak_von_mises_dynamic_Pa": float(von_mises(dynamic[:, j]).max()),
+                     "peak_von_mises_static_Pa": float(von_mises(static[:, j]).max())}
+    return out
+
+
+def _ratio_spread(dynamic: np.ndarray, static: np.ndarray) -> dict:
+    """Peak dynamic over peak static von Mises of every element: min, median, max, and the
+    median over the stressed elements (static peak above ``STRESSED`` of the largest)."""
+    ratio = dynamic / np.maximum(static, 1e-300)
+    sel = static >= STRESSED * static.max()
+    return {"min": float(ratio.min()), "median": float(np.median(ratio)),
+            "max": float(ratio.max()), "median_stressed": float(np.median(ratio[sel]))}
+
+
+def reference_summary(post: LinkPost) -> dict:
+    """The reported and the paper's route against the full-FE reference: per named element
+    the reference's peak and each route's peak / reference - 1; over the elements whose
+    reference peak von Mises is above ``STRESSED`` of the largest, the median and range of
+    each route's peak / reference."""
+    ref = post.reference
+    out = {"method": ref.method, "modes": ref.n_modes, "elements": {}, "over_elements": {}}
+    routes = {post.stress_route: (post.stress_dynamic, post.peak_vm_dynamic)}
+    if post.stress_route != "modal":
+        routes["modal"] = (post.stress_modal_dynamic, post.peak_vm_modal_dynamic)
+    for j, name in enumerate(post.picks):
+        measure = paper_measure(name)
+        r = float(measure(ref.stress[:, j]).max())
+        out["elements"][name] = {"peak_reference_Pa": r, **{
+            f"error_{route}": float(measure(h[:, j]).max()) / r - 1
+            for route, (h, _) in routes.items()}}
+    sel = ref.peak_von_mises >= STRESSED * ref.peak_von_mises.max()
+    out["over_elements"]["n_elements"] = int(sel.sum())
+    for route, (_, peaks) in routes.items():
+        q = peaks[sel] / ref.peak_von_mises[sel]
+        out["over_elements"][route] = {"median": float(np.median(q)), "min": float(q.min()),
+                                       "max": float(q.max())}
     return out
 
 
@@ -346,14 +487,21 @@ def to_record(post: LinkPost, run_id: str, summary: dict) -> s.PostprocRecord:
         modal_forces=s.ModalForces(**{f: mf[f] for f in s.ModalForces.__dataclass_fields__}),
         modal_coordinates=s.ModalCoordinates(post.P_dynamic, post.P_static),
         picks=s.Picks(np.array(list(post.picks)), np.array(list(post.picks.values())),
-                      post.stress_dynamic, post.stress_static, post.node_displacement_dynamic,
+                      post.stress_dynamic, post.stress_static, post.stress_modal_dynamic,
+                      post.stress_modal_static, post.node_displacement_dynamic,
                       post.node_displacement_static),
         reactions=s.Reactions(post.rear_force_link, post.front_force_link),
-        elements=s.Elements(post.peak_vm_dynamic, post.peak_vm_static),
+        elements=s.Elements(post.peak_vm_dynamic, post.peak_vm_static,
+                            post.peak_vm_modal_dynamic, post.peak_vm_modal_static),
         all_links=s.AllLinks(a["time"], a["links"], s.AllLinksModalForces(**a["groups"]),
                              a["P_dynamic"], a["P_static"]),
         snapshots=s.Snapshots(np.array(list(snaps)),
                               np.array([post.time[v[0]] for v in snaps.values()]),
                               np.array([v[1] for v in snaps.values()]),
                               np.array([v[2] for v in snaps.values()]),
-                              np.array([v[3] for v in snaps.values()])))
+                              np.array([v[3] for v in snaps.values()])),
+        corrected=None if post.stress_route != "corrected" else s.CorrectedRecord(
+            post.histories[0].coefficients[:, :N_COMPONENTS],
+            post.histories[0].coefficients[:, N_COMPONENTS:]),
+        reference=None if post.reference is None else s.ReferenceRecord(
+            post.reference.stress, post.reference.peak_von_mises))

@@ -16,8 +16,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from trackchain.fe_link.link import LinkFE
+from trackchain.fe_link.loads import distribute_wrench
 from trackchain.fe_link.stress import element_stresses, von_mises
-from trackchain.postproc.modal_forces import distribute_wrench
 
 CLAMPED_SETS = ("rear_bore", "front_bore")
 
@@ -63,7 +63,7 @@ def set_load(fe: LinkFE, set_name: str, force_body: np.ndarray,
              moment_body: np.ndarray | None = None) -> np.ndarray:
     """Nodal forces (n_nodes, 3) N: a force (3,) N and a moment (3,) N m about the centre of
     mass, body frame, spread on node set ``set_name`` (see
-    :func:`trackchain.postproc.modal_forces.distribute_wrench`)."""
+    :func:`trackchain.fe_link.loads.distribute_wrench`)."""
     nodes = fe.mesh.nodes - fe.props.center_of_mass
     idx = np.asarray(fe.mesh.node_sets[set_name])
     F = np.asarray(force_body, float)

@@ -59,13 +59,20 @@ def postproc_figures(pp, out_dir: str | Path, mesh=None, bar=None,
          ["dynamic", "static"], "longitudinal displacement [um]",
          "Fig. 25: longitudinal displacement at the pin region (node 696)"),
     ]
+    corrected = pp.corrected is not None  # the reported route, the paper's beside it
     for fig, j in (("fig27", 0), ("fig28", 1), ("fig29", 2)):
         name = names[j]
         measure = paper_measure(name)
         label = "maximum shear" if "shear" in name else "von Mises"
-        figures.append((f"{fig}_{name}.png", [measure(pp.picks.stress_dynamic[:, j]) / 1e6,
-                                              measure(pp.picks.stress_static[:, j]) / 1e6],
-                        ["dynamic", "static"], f"{label} [MPa]",
+        ys = [measure(pp.picks.stress_dynamic[:, j]) / 1e6,
+              measure(pp.picks.stress_static[:, j]) / 1e6]
+        labels = ["dynamic", "static"]
+        if corrected:
+            ys += [measure(pp.picks.stress_modal_dynamic[:, j]) / 1e6,
+                   measure(pp.picks.stress_modal_static[:, j]) / 1e6]
+            labels = ["dynamic (corrected)", "static (full static stress)",
+                      "dynamic, the paper's 10 modes", "static, the paper's approach"]
+        figures.append((f"{fig}_{name}.png", ys, labels, f"{label} [MPa]",
                         f"{fig.replace('fig', 'Fig. ')}: {label}, {pick_title(name)}, "
                         f"link {link}"))
     paths = [_tick(bar, _plot(out / name, t, ys, labels, ylabel, title))
