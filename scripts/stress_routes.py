@@ -8,7 +8,8 @@ once), the paper's ten-mode route and the corrected route for 10, 20, 40 and 80 
 the dynamic/static ratios with the full static stress, the ground loads spread on the
 grouser tips, and in an ffrf run the coupled stresses (against the reference driven by that
 run's own loads). Writes --out/stress_routes.json and stress_routes.png (the three named
-elements' histories by every route). About 3 minutes for the paper run (10 with --refined).
+elements' histories by every route). About 5 minutes for the paper run (7 with --refined);
+the paper run's are benchmarks/stress_routes.json and docs/figures/stress_routes.png.
 """
 
 from __future__ import annotations
