@@ -209,6 +209,9 @@ LINK_MODELS = ("rigid", "ffrf")
 BASES = ("free-free", "free-free+attachment")
 
 
+MAX_FREE_MODES = 80  # free-free modes a flexible link's basis may take
+
+
 @dataclass(frozen=True)
 class Links:
     """The track links' model: ``rigid`` bodies, or ``ffrf`` floating-frame flexible bodies
@@ -234,9 +237,9 @@ class Links:
         _require(self.basis in BASES, f"links.basis = {self.basis!r}: must be one of "
                  f"{', '.join(BASES)}")
         _require(isinstance(self.free_modes, int) and not isinstance(self.free_modes, bool)
-                 and 1 <= self.free_modes <= 10,
-                 f"links.free_modes = {self.free_modes!r}: must be an integer in [1, 10] "
-                 "(Table II gives the damping of ten modes)")
+                 and 1 <= self.free_modes <= MAX_FREE_MODES,
+                 f"links.free_modes = {self.free_modes!r}: must be an integer in "
+                 f"[1, {MAX_FREE_MODES}] (Table II damps modes 1-10, their mean the others)")
         _require(isinstance(self.interface_nodes, int)
                  and not isinstance(self.interface_nodes, bool)
                  and 3 <= self.interface_nodes <= 1000,

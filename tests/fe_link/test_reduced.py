@@ -110,7 +110,7 @@ def test_spread_subset_is_deterministic_and_spread():
 
 @pytest.mark.parametrize("args, message", [
     (("craig-bampton", 6, 8), "links.basis = 'craig-bampton'"),
-    (("free-free", 11, 8), "modes = 11"),
+    (("free-free", 0, 8), "modes = 0"),
     (("free-free", 6, 2), "links.interface_nodes = 2"),
 ])
 def test_bad_choices_are_refused(fe, args, message):

@@ -31,7 +31,12 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from trackchain.errors import ParameterError
-from trackchain.fe_link.link import LinkFE, link_modes, modal_damping_ratios
+from trackchain.fe_link.link import (
+    LinkFE,
+    extended_damping_ratios,
+    link_modes,
+    modal_damping_ratios,
+)
 from trackchain.fe_link.stress import stress_modes
 from trackchain.params import BASES
 
@@ -146,12 +151,13 @@ def spread_subset(points: np.ndarray, n: int) -> np.ndarray:
 
 def reduced_basis(fe: LinkFE, kind: str, n_free: int, interface_nodes: int) -> ReducedBasis:
     """The reduced basis ``kind`` (``BASES``) of link ``fe`` with its first ``n_free``
-    free-free modes (1-10: Table II's damping ratios) and joint markers averaging over
-    ``interface_nodes`` nodes of each bore (>= 3). Attachment vectors beyond Table II take
-    its largest damping ratio (they lie far above the modes it measured)."""
+    free-free modes (Table II's damping ratios for modes 1-10, their mean beyond:
+    ``extended_damping_ratios``) and joint markers averaging over ``interface_nodes`` nodes
+    of each bore (>= 3). Attachment vectors take Table II's largest damping ratio (they lie
+    far above the modes it measured)."""
     if kind not in BASES:
         raise ParameterError(f"links.basis = {kind!r}: must be one of {', '.join(BASES)}")
-    zeta_free = modal_damping_ratios(n_free)  # validates n_free
+    zeta_free = extended_damping_ratios(n_free)  # validates n_free
     if not (isinstance(interface_nodes, int) and interface_nodes >= 3):
         raise ParameterError(f"links.interface_nodes = {interface_nodes!r}: must be an "
                              "integer >= 3 (a rigid marker needs three nodes)")
@@ -181,7 +187,7 @@ def reduced_basis(fe: LinkFE, kind: str, n_free: int, interface_nodes: int) -> R
     s = np.sign(np.einsum("ij,ij->j", Phi[:, :n_free], fe.M @ free.shapes))
     Phi[:, :n_free] *= np.where(s == 0, 1.0, s)
     Phi = np.ascontiguousarray(Phi)
-    zeta = np.full(Phi.shape[1], zeta_free.max())
+    zeta = np.full(Phi.shape[1], modal_damping_ratios(10).max())
     zeta[:n_free] = zeta_free
     return ReducedBasis(kind, Phi, np.sqrt(np.maximum(lam, 0.0)), n_free, zeta, interface,
                         free.shapes)
