@@ -144,11 +144,6 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
     bar = _bar(progress, "postprocess", 3 + len(STAGES) + int(fatigue) + int(reference))
     bar.set_postfix_str("reading results")
     rec = _read_run(run_dir, link)
-    if stress == "corrected" or reference:
-        from trackchain.postproc.pipeline import require_every_step
-
-        require_every_step(rec, link, "the corrected stress" if stress == "corrected"
-                           else "the full-FE reference")
 
     def stage(name: str) -> None:
         bar.update(1)

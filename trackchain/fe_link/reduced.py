@@ -31,12 +31,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from trackchain.errors import ParameterError
-from trackchain.fe_link.link import (
-    LinkFE,
-    extended_damping_ratios,
-    link_modes,
-    modal_damping_ratios,
-)
+from trackchain.fe_link.link import LinkFE, extended_damping_ratios, link_modes
+from trackchain.fe_link.loads import set_wrench_loads
 from trackchain.fe_link.stress import stress_modes
 from trackchain.params import BASES
 
@@ -87,8 +83,6 @@ def wrench_loads(nodes: np.ndarray, idx: np.ndarray, n_wrenches: int = 5) -> np.
     moments about x, y (and z with 6) of 1 N m about the set's centroid) spread on node set
     ``idx`` as the least-squares rigid (RBE3-like) distribution of the post-processor
     (``distribute_wrench``)."""
-    from trackchain.fe_link.loads import set_wrench_loads
-
     return set_wrench_loads(nodes, idx)[:, :n_wrenches]
 
 
@@ -153,8 +147,8 @@ def reduced_basis(fe: LinkFE, kind: str, n_free: int, interface_nodes: int) -> R
     """The reduced basis ``kind`` (``BASES``) of link ``fe`` with its first ``n_free``
     free-free modes (Table II's damping ratios for modes 1-10, their mean beyond:
     ``extended_damping_ratios``) and joint markers averaging over ``interface_nodes`` nodes
-    of each bore (>= 3). Attachment vectors take Table II's largest damping ratio (they lie
-    far above the modes it measured)."""
+    of each bore (>= 3). Attachment vectors take the largest of the free-free modes' ratios
+    (they lie far above the modes Table II measured)."""
     if kind not in BASES:
         raise ParameterError(f"links.basis = {kind!r}: must be one of {', '.join(BASES)}")
     zeta_free = extended_damping_ratios(n_free)  # validates n_free
@@ -187,7 +181,7 @@ def reduced_basis(fe: LinkFE, kind: str, n_free: int, interface_nodes: int) -> R
     s = np.sign(np.einsum("ij,ij->j", Phi[:, :n_free], fe.M @ free.shapes))
     Phi[:, :n_free] *= np.where(s == 0, 1.0, s)
     Phi = np.ascontiguousarray(Phi)
-    zeta = np.full(Phi.shape[1], modal_damping_ratios(10).max())
+    zeta = np.full(Phi.shape[1], zeta_free.max())
     zeta[:n_free] = zeta_free
     return ReducedBasis(kind, Phi, np.sqrt(np.maximum(lam, 0.0)), n_free, zeta, interface,
                         free.shapes)

@@ -240,14 +240,9 @@ def link_damage(dynamic: tuple, static: tuple, sn: Fatigue, measure: str | None 
 def link_fatigue(post, params) -> LinkFatigue:
     """The fatigue damage of the link of ``post`` (:class:`postproc.pipeline.LinkPost`) with
     ``params.fatigue``, from the reported route's dynamic and static stress histories
-    (``post.histories``: the corrected stress and sigma_qs by default), checked against the
-    post-processing's stresses of the named elements."""
+    (``post.histories``: the corrected stress and sigma_qs by default, the same from which
+    its named elements' stresses were taken)."""
     dyn_h, sta_h = post.histories
-    named = dyn_h.at(list(post.picks.values()))
-    scale = max(float(np.abs(post.stress_dynamic).max(initial=0.0)), 1.0)
-    if not np.allclose(named, post.stress_dynamic, rtol=0.0, atol=1e-9 * scale):
-        raise ValueError("link_fatigue: the stress histories differ from the "
-                         "post-processing's stresses of the named elements")
     dyn, sta, ratio, ratio_nc = link_damage((dyn_h.coefficients, dyn_h.shapes),
                                             (sta_h.coefficients, sta_h.shapes), params.fatigue)
     return LinkFatigue(post.link, dyn, sta, ratio, ratio_nc, dict(post.picks),

@@ -22,6 +22,7 @@ route sees exactly the same loads.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -174,12 +175,19 @@ def _model(fe: LinkFE, omega: np.ndarray, shapes: np.ndarray, basis: StaticBasis
                            shapes.T @ basis.loads, shapes)
 
 
-def all_modes_model(fe: LinkFE, sets: dict = LOAD_SETS, n_steps: int = 0
-                    ) -> LinkStressModel:
+def with_basis(model: LinkStressModel, basis: StaticBasis) -> LinkStressModel:
+    """``model`` with another static basis (other load patterns, e.g. the ground spread on
+    the grouser tips): the same modes, W = Phi^T f_j of the new patterns."""
+    return dataclasses.replace(model, basis=basis, W=model.shapes.T @ basis.loads)
+
+
+def all_modes_model(fe: LinkFE, sets: dict = LOAD_SETS, n_steps: int = 0,
+                    basis: StaticBasis | None = None) -> LinkStressModel:
     """The :class:`LinkStressModel` with every elastic mode of ``fe`` (a dense generalized
     eigensolution of K and M, the six rigid-body modes set apart): its modal response is
-    the full FE model's, with no static rest. Refused above ``DENSE_REFERENCE_DOFS`` dofs
-    or beyond the memory available."""
+    the full FE model's, with no static rest. ``basis``: the static basis of ``sets`` if
+    already computed. Refused above ``DENSE_REFERENCE_DOFS`` dofs or beyond the memory
+    available."""
     n = fe.K.shape[0]
     if n > DENSE_REFERENCE_DOFS:
         raise ParameterError(f"mesh '{fe.mesh_name}' ({n} dofs): every mode needs a dense "
@@ -189,7 +197,8 @@ def all_modes_model(fe: LinkFE, sets: dict = LOAD_SETS, n_steps: int = 0
     lam, vec = scipy.linalg.eigh(fe.K.toarray(), fe.M.toarray(), driver="gvd")
     if lam[6] <= 0 or np.max(np.abs(lam[:6])) > 1e-6 * lam[6]:
         raise ValueError(f"expected exactly six rigid-body modes; eigenvalues {lam[:7]}")
-    return _model(fe, np.sqrt(lam[6:]), vec[:, 6:], static_basis(fe, sets))
+    return _model(fe, np.sqrt(lam[6:]), vec[:, 6:],
+                  static_basis(fe, sets) if basis is None else basis)
 
 
 @dataclass(frozen=True)
@@ -215,26 +224,35 @@ def check_reference(fe: LinkFE, n_steps: int, n_components: int = 39) -> None:
         check_memory(fe, REFERENCE_MODES, n_components, n_steps)
 
 
-def reference_model(fe: LinkFE, sets: dict = LOAD_SETS, n_steps: int = 0
-                    ) -> LinkStressModel:
+def reference_model(fe: LinkFE, sets: dict = LOAD_SETS, n_steps: int = 0,
+                    basis: StaticBasis | None = None) -> LinkStressModel:
     """The model of the full-FE reference: every mode up to ``DENSE_REFERENCE_DOFS`` dofs,
-    else ``REFERENCE_MODES`` modes (with the static rest, by the corrected form)."""
+    else ``REFERENCE_MODES`` modes (with the static rest, by the corrected form);
+    ``basis`` the static basis of ``sets`` if already computed."""
     if fe.K.shape[0] <= DENSE_REFERENCE_DOFS:
-        return all_modes_model(fe, sets, n_steps)
-    return stress_model(fe, REFERENCE_MODES, sets)
+        return all_modes_model(fe, sets, n_steps, basis)
+    return stress_model(fe, REFERENCE_MODES, sets, basis)
+
+
+def reference_method(model: LinkStressModel) -> str:
+    """How a reference model represents the link: "all modes", or "<n> modes and the
+    static rest"."""
+    if model.n_modes == model.fe.K.shape[0] - 6:
+        return "all modes"
+    return f"{model.n_modes} modes and the static rest"
 
 
 def full_fe_reference(fe: LinkFE, c: np.ndarray, dt: float, elements: dict,
-                      load: str = "held", sets: dict = LOAD_SETS) -> Reference:
+                      load: str = "held", sets: dict = LOAD_SETS,
+                      basis: StaticBasis | None = None) -> Reference:
     """The full-FE reference (docs/model.md section 13) for load components c (n_t, J) at
     steps dt s: the exact Duhamel response of the reference model's modes plus the static
-    response of the others (none with every mode)."""
-    model = reference_model(fe, sets, len(c))
+    response of the others (none with every mode); ``basis`` the static basis of ``sets``
+    if already computed."""
+    model = reference_model(fe, sets, len(c), basis)
     h = route_stress(model, "corrected", c, dt, load)
-    every = model.n_modes == fe.K.shape[0] - 6
-    method = "all modes" if every else f"{model.n_modes} modes and the static rest"
-    return Reference(method, model.n_modes, dict(elements), h.at(list(elements.values())),
-                     h.peaks())
+    return Reference(reference_method(model), model.n_modes, dict(elements),
+                     h.at(list(elements.values())), h.peaks())
 
 
 def modal_response(model: LinkStressModel, c: np.ndarray, dt: float, load: str = "held",

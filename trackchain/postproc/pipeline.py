@@ -275,8 +275,10 @@ def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: st
         stage("corrected stresses")
         c = ls.load_components(link_loads(src, rx, li, com, pitch))
         dt = float(t[1] - t[0])
+        basis = None
         if stress == "corrected":
             model = ls.stress_model(fe, n_stress)
+            basis = model.basis
             histories = (ls.route_stress(model, "corrected", c, dt, load_kind(src)),
                          ls.route_stress(model, "quasi_static", c, dt))
             idx = list(picks.values())
@@ -284,7 +286,7 @@ def postprocess_link(rec: RunRecord, link: int = 50, n_modes: int = 10, mesh: st
             vm_dyn_all, vm_sta_all = histories[0].peaks(), histories[1].peaks()
         if reference:
             stage("full-FE reference")
-            ref = ls.full_fe_reference(fe, c, dt, picks, load_kind(src))
+            ref = ls.full_fe_reference(fe, c, dt, picks, load_kind(src), basis=basis)
     node = fe.mesh.picks["node_696_pin_longitudinal"]
     phi_node = modes.shapes.reshape(-1, 3, n_modes)[node]  # (3, K)
     At = np.swapaxes(A, -1, -2)

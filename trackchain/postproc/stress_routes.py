@@ -48,10 +48,14 @@ class Study:
     histories: dict
 
 
+def _measures(s: np.ndarray, names) -> np.ndarray:
+    """The paper's measure (n_t, P) Pa of the named elements' stresses s (n_t, P, 6)."""
+    return np.stack([paper_measure(k)(s[:, j]) for j, k in enumerate(names)], 1)
+
+
 def _named(h: ls.StressHistory, picks: dict) -> np.ndarray:
     """The paper's measure of the named elements, (n_t, P) Pa."""
-    s = h.at(list(picks.values()))
-    return np.stack([paper_measure(k)(s[:, j]) for j, k in enumerate(picks)], 1)
+    return _measures(h.at(list(picks.values())), picks)
 
 
 def _against(peaks_named: np.ndarray, peaks_all: np.ndarray, ref_named: np.ndarray,
@@ -93,17 +97,17 @@ def stress_routes(rec: RunRecord, link: int = 50, counts=COUNTS,
     else:
         log(f"reference: {reference_modes} modes and the static rest")
         full = ls.stress_model(fe, reference_modes)
-    method = ("all modes" if full.n_modes == fe.K.shape[0] - 6
-              else f"{full.n_modes} modes and the static rest")
+    method = ls.reference_method(full)
     P_all, _ = ls.modal_response(full, c, dt, load)
     h_ref = ls.route_stress(full, "corrected", c, dt, load, P=P_all)
     ref_hist = _named(h_ref, picks)
     ref_named, ref_all = ref_hist.max(0), h_ref.peaks()
     qs = ls.route_stress(full, "quasi_static", c, dt)
     qs_named, qs_all = _named(qs, picks).max(0), qs.peaks()
+    stressed = ref_all >= STRESSED * ref_all.max()
     s = {"link": link, "run_id": rec.info.run_id, "steps": len(c), "dt_s": dt, "load": load,
          "mesh": {"elements": fe.mesh.n_elements, "dofs": int(fe.K.shape[0])},
-         "stressed_elements": int((ref_all >= STRESSED * ref_all.max()).sum()),
+         "stressed_elements": int(stressed.sum()),
          "reference": {"method": method, "modes": full.n_modes,
                        "highest_frequency_hz": float(full.omega[-1] / (2 * np.pi)),
                        "peak_Pa": dict(zip(names, ref_named.tolist())),
@@ -111,16 +115,16 @@ def stress_routes(rec: RunRecord, link: int = 50, counts=COUNTS,
                        "ratio_dynamic_static": dict(zip(names, (ref_named / qs_named)
                                                         .tolist())),
                        "ratio_dynamic_static_median_stressed": float(np.median(
-                           (ref_all / qs_all)[ref_all >= STRESSED * ref_all.max()]))}}
+                           (ref_all / qs_all)[stressed]))}}
     hist = {"full-FE reference": ref_hist}
     # convergence of the reference: fewer modes and the static rest, against every mode
     conv = {}
     for n in (k for k in convergence_counts if k < full.n_modes):
         h = ls.route_stress(full, "corrected", c, dt, load, n, P_all[:, :n])
-        conv[n] = _against(_named(h, picks).max(0), h.peaks(), ref_named, ref_all, names)
+        peaks = h.peaks()  # once: 14 001 steps of 800 modes' stresses take seconds
+        conv[n] = _against(_named(h, picks).max(0), peaks, ref_named, ref_all, names)
         conv[n]["over_elements"]["share_within_0.5pct"] = float(np.mean(np.abs(
-            h.peaks()[ref_all >= STRESSED * ref_all.max()]
-            / ref_all[ref_all >= STRESSED * ref_all.max()] - 1) <= 0.005))
+            peaks[stressed] / ref_all[stressed] - 1) <= 0.005))
     s["reference"]["fewer_modes"] = conv
     h_lin = ls.route_stress(full, "corrected", c, dt, "linear")
     s["reference"]["load_linear_between_steps"] = _against(
@@ -128,7 +132,7 @@ def stress_routes(rec: RunRecord, link: int = 50, counts=COUNTS,
     del P_all, h_lin
     log(f"reference done ({time.perf_counter() - t0:.0f} s); the routes")
     # the routes: modal (the paper's) and corrected, for each mode count
-    model = ls.stress_model(fe, int(max(counts)))
+    model = ls.stress_model(fe, int(max(counts)), basis=full.basis)
     P, _ = ls.modal_response(model, c, dt, load)
     ms = ls.route_stress(model, "modal_static", c, dt, n=10)
     ms_named, ms_all = _named(ms, picks).max(0), ms.peaks()
@@ -156,7 +160,7 @@ def stress_routes(rec: RunRecord, link: int = 50, counts=COUNTS,
     s["routes"] = routes
     # the ground contact spread on the grouser tips instead of the nine points
     spread = static_basis(fe, GROUND_SPREAD)
-    full_s = dataclasses.replace(full, basis=spread, W=full.shapes.T @ spread.loads)
+    full_s = ls.with_basis(full, spread)
     h_s = ls.route_stress(full_s, "corrected", c, dt, load)
     gp = np.asarray(fe.mesh.node_sets["ground_points"])
     near = np.isin(fe.mesh.hexes, gp).any(1)
@@ -175,7 +179,7 @@ def stress_routes(rec: RunRecord, link: int = 50, counts=COUNTS,
         from trackchain.postproc.compare import coupled_stresses
 
         cp = coupled_stresses(rec, link)
-        cp_named = np.stack([paper_measure(k)(cp[:, j]) for j, k in enumerate(picks)], 1)
+        cp_named = _measures(cp, picks)
         hist["coupled (ffrf run)"] = cp_named
         s["coupled"] = {"basis": rec.params.links.basis,
                         "spectral_radius": rec.params.links.spectral_radius,
@@ -204,8 +208,7 @@ def _refined(rec, c, dt, load, picks, mesh: str = "paper", n_modes: int = 400) -
         peaks = {}
         for name, model in models.items():
             if sets is not LOAD_SETS:
-                b = static_basis(model.fe, sets)
-                model = dataclasses.replace(model, basis=b, W=model.shapes.T @ b.loads)
+                model = ls.with_basis(model, static_basis(model.fe, sets))
             h = ls.route_stress(model, "corrected", c, dt, load)
             if name == "fine":
                 m, ne, _ = h.shapes.shape
