@@ -51,18 +51,46 @@ def _one_link(links: BodyStates, i: int, direction: int, eps: float) -> BodyStat
     return BodyStates(*out)
 
 
+def _sharing_a_rim(cf, wheels: BodyStates, model: ContactModel) -> np.ndarray:
+    """The links (indices) touching an idler, roller or carrier another link also touches."""
+    of = cj.wheel_of_contact(cf, wheels.R, model.wheel_kind, model.n)
+    rails = [KINDS.index(k) for k in ("idler", "rollers", "carrier")]
+    w = of[rails]
+    shared = [x for x in np.unique(w[w >= 0]) if len(np.flatnonzero((w == x).any(0))) > 1]
+    return np.flatnonzero(np.isin(w, shared).any(0))
+
+
+def test_links_on_one_rim_share_its_regularisation(setup):
+    """The exception above exists (so the filter there is needed): in seed 3511's state,
+    moving link 38 alone changes its carrier force otherwise than moving every link."""
+    model, _, links, wheels, _ = setup
+    L, W = everything_at_once(np.random.default_rng(3511), links, wheels, model)
+    base = model.evaluate(L, W, P.simulation.dt)
+    assert 38 in _sharing_a_rim(base, W, model)
+    k, e = KINDS.index("carrier"), cj.EPS[1]
+    every = model.evaluate(cj.perturbed(L, 5, e), W, P.simulation.dt).per_kind[k, 38]
+    alone = model.evaluate(_one_link(L, 38, 5, e), W, P.simulation.dt).per_kind[k, 38]
+    f0 = base.per_kind[k, 38]
+    slope = np.abs(alone - f0).max() / e  # N/rad, its own derivative
+    assert np.abs(every - alone).max() / e > 1e-2 * slope
+
+
 @settings(max_examples=5, deadline=None)
 @given(seed=SEEDS)
 def test_all_links_at_once_is_link_by_link(setup, seed):
     """A link's forces depend on its own state only: the one-call forward differences equal
     those of each link moved alone (round-off), and central differences to the differences'
-    own error."""
+    own error. The one exception is left out: a wheel's friction regularisation grows with
+    the sum of the normal forces on its rim (contact.py ``_rails``), so links pressing on the
+    same idler, roller or carrier share it (found by hypothesis on 2026-12-20, seed 3511:
+    links 37 and 38 on the carrier)."""
     model, _, links, wheels, _ = setup
     rng = np.random.default_rng(seed)
     L, W = everything_at_once(rng, links, wheels, model)
     base = model.evaluate(L, W, P.simulation.dt)
     J = cj.link_jacobians(lambda x: model.evaluate(x, W, P.simulation.dt), L, base).per_kind
     active = np.flatnonzero(np.any(base.link_force != 0, 1))
+    active = np.setdiff1d(active, _sharing_a_rim(base, W, model))
     assert len(active) > 20
     for i in rng.choice(active, 4, replace=False):
         for d in range(12):
