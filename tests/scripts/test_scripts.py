@@ -255,3 +255,57 @@ def test_stress_routes_small(tmp_path, capsys):
     assert (run / "stress_routes.png").stat().st_size > 0
     assert mod.main([str(run), "--link", "30"]) == 2  # not recorded at every step
     assert "--record-links" in capsys.readouterr().err
+
+
+def test_integrator_damping_small(tmp_path, capsys):
+    """A 0.02 s run (link 50 recorded every step): the ten modes' response integrated by
+    Exudyn at the run's step and at a fortieth of it, against the exact one: the finer step
+    is the closer, and within 1 % at the named elements (the paper run's measured bound)."""
+    from trackchain.jobs import checked_params, simulate_job
+    from trackchain.params import load_params
+
+    run = tmp_path / "run"
+    simulate_job(checked_params(load_params(), 0.02, None), run, progress=False)
+    out = tmp_path / "integrator.json"
+    assert load("integrator_damping").main([str(run), "--substeps", "1,40", "--rho", "0.6",
+                                            "--out", str(out)]) == 0
+    s = json.loads(out.read_text())
+    coarse, fine = s["cases"]
+    assert (coarse["substeps"], fine["substeps"]) == (1, 40)
+    assert fine["largest_named_error_pct"] < 1.0
+    assert fine["largest_named_error_pct"] < coarse["largest_named_error_pct"]
+    assert all(a > b for a, b in zip(coarse["algorithmic_damping"],
+                                     fine["algorithmic_damping"]))
+    assert load("integrator_damping").main([str(run), "--link", "30"]) == 2
+    assert "--record-links" in capsys.readouterr().err
+
+
+def test_coupled_stress_small(tmp_path, capsys):
+    """A 0.02 s ffrf run (links 49-51 flexible, recorded every step): every route of the
+    coupled comparison reported; moving the pin loads from the whole bores onto the joint
+    markers' interface nodes changes the stress far from the bores (shoe plate, rail web)
+    less than next to them (pin region; Saint-Venant); a link without every-step records
+    refused, naming --record-links."""
+    from trackchain.jobs import checked_params, simulate_job
+    from trackchain.params import load_params
+
+    run = tmp_path / "run"
+    simulate_job(checked_params(load_params(), 0.02, None, "ffrf", "49-51", "49-51"), run,
+                 progress=False)
+    mod = load("coupled_stress")
+    assert mod.main([str(run), "--reference-modes", "60"]) == 0
+    s = json.loads((run / "coupled_stress.json").read_text())
+    assert set(s["peak_Pa"]) == {"full-FE reference", "reference, interface loads",
+                                 "basis, exact", "coupled (ffrf run)"}
+    assert s["basis_vectors"] == 22 and s["steps"] == 81
+    far = s["interface_vs_bore_loads_pct"]
+    near = abs(far.pop("element_865_pin_region"))
+    assert near > 1.0 and all(abs(v) < near for v in far.values())
+    assert (run / "coupled_stress.png").stat().st_size > 0
+    assert mod.main([str(run), "--link", "60"]) == 2
+    assert "--record-links" in capsys.readouterr().err
+    # the run's summary states what its integrator does to the ten free-free modes
+    fi = json.loads((run / "summary.json").read_text())["flexible_integrator"]
+    assert fi["omega_h"][-1] == pytest.approx(2 * 3.14159265 * 2352.8 * 2.5e-4, rel=1e-3)
+    assert fi["spectral_radius"] == 0.6 and not fi["modal_response_faithful"]
+    assert fi["algorithmic_damping"][-1] > fi["algorithmic_damping"][0] > 0

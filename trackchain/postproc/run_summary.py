@@ -7,6 +7,7 @@ import numpy as np
 from trackchain.io.schema import RunRecord
 from trackchain.kinematics import G, rotation_from_ep
 from trackchain.postproc.cases import case_summary
+from trackchain.postproc.generalized_alpha import algorithmic_damping
 from trackchain.postproc.ranking import contact_ranking
 from trackchain.topology import CHASSIS, SIDES
 
@@ -95,4 +96,25 @@ def run_summary(rec: RunRecord, steps: int, wall: dict[str, float]) -> dict:
                                            link_numbers=rec.contact.link_number,
                                            reference_link=p.track.reference_link),
         "case": case_summary(rec),
+        **({"flexible_integrator": flexible_integrator(rec)} if rec.flexible is not None
+           else {}),
     }
+
+
+#: omega h of the highest free-free mode up to which the coupled modal response is within
+#: about 1 % of the exact one (measured: scripts/integrator_damping.py, docs/model.md 16)
+FAITHFUL_OMEGA_H = 0.1
+
+
+def flexible_integrator(rec: RunRecord) -> dict:
+    """What an ffrf run's integrator does to the flexible links' free-free modes at its step
+    and spectral radius: each mode's omega h, algorithmic damping ratio and period ratio
+    (closed form, :mod:`trackchain.postproc.generalized_alpha`), and whether the highest
+    is below ``FAITHFUL_OMEGA_H``."""
+    fx, rho = rec.flexible, rec.params.links.spectral_radius
+    n = fx.free_projection.shape[0]
+    wh = 2 * np.pi * np.asarray(fx.frequencies_hz[:n]) * rec.info.dt
+    xi, ratio = algorithmic_damping(wh, rho)
+    return {"spectral_radius": rho, "omega_h": wh.tolist(), "algorithmic_damping": xi.tolist(),
+            "period_ratio": ratio.tolist(), "faithful_omega_h": FAITHFUL_OMEGA_H,
+            "modal_response_faithful": bool(wh.max() <= FAITHFUL_OMEGA_H)}
