@@ -179,8 +179,10 @@ def _add_simulate(sub) -> None:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    """``trackchain simulate``: results.h5 and summary.json; exit 1 if the run failed."""
+    """``trackchain simulate``: results.h5 and summary.json; exit 1 if the run failed, 130
+    or 143 if SIGINT or SIGTERM ended it (the records up to then written)."""
     from trackchain.jobs import checked_params, default_out, simulate_job
+    from trackchain.model.solver import STOP_SIGNALS
 
     params = checked_params(load_params(args.config), args.t_end, args.dt, args.links,
                             args.record_links, args.flexible, args.case)
@@ -192,7 +194,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if not summary["completed"]:
         print(f"trackchain simulate: {summary['message']} (results up to then in {out})",
               file=sys.stderr)
-        return 1
+        return STOP_SIGNALS.get(summary.get("interrupted"), 1)
     return 0
 
 

@@ -99,6 +99,7 @@ def simulate_job(params: Params, out_dir: str | Path, progress: bool = True,
     out = prepare_run_dir(out_dir, force)
     res = run(params, progress=progress)
     summary = run_summary(res.record, res.steps, res.wall_split())
+    summary["interrupted"] = res.interrupted or None  # the stop signal's name, if one
     write_results(out / RESULTS, res.record)
     write_json(out / SUMMARY, summary)
     return summary

@@ -20,7 +20,7 @@ from trackchain.io.schema import RunInfo, RunRecord
 from trackchain.model.assembly import exudyn_version, set_drive
 from trackchain.model.coupling import Runner
 from trackchain.model.recorder import FlexibleRecorder, Recorder
-from trackchain.model.solver import simulation_settings, solve
+from trackchain.model.solver import StopRequest, simulation_settings, solve, stop_on_signals
 from trackchain.params import Params, with_changes
 
 
@@ -35,6 +35,7 @@ class RunResult:
     # Exudyn's Newton statistics: iterations and Jacobian computations over the run
     newton_iterations: int = 0
     jacobians: int = 0
+    interrupted: str = ""  # the stop signal that ended the run ("SIGINT", "SIGTERM") or ""
 
     @property
     def completed(self) -> bool:
@@ -156,8 +157,13 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
         r.timing["record"] += t1 - t0
         r.timing["every_step"] += time.perf_counter() - t1
 
+    stop = StopRequest()  # set by SIGINT / SIGTERM while the solver runs
+
     def pre_step(mbs_, t_next: float) -> bool:
         k = state["done"]  # the state is at k h; the step ends at t_next = (k + 1) h
+        if stop.name:  # a stop signal: end here, like a failure
+            state["fail"] = f"interrupted ({stop.name}) at t = {k * h:.5f} s"
+            return False
         try:
             t0 = time.perf_counter()
             coords = r.current_coordinates()  # read once a step, for the contact and records
@@ -189,7 +195,8 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
         sim = with_changes(sim, spectral_radius=params.links.spectral_radius)
     ss = simulation_settings(sim, h, steps, newton)
     t0 = time.perf_counter()
-    ok, message = solve(r.mbs, ss, lambda: state["done"] * h)
+    with stop_on_signals(stop):
+        ok, message = solve(r.mbs, ss, lambda: state["done"] * h)
     if state["fail"]:
         ok, message = False, state["fail"]
     ok = ok and state["done"] == steps
@@ -220,4 +227,4 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
     it = getattr(solver, "it", None)
     return RunResult(record, state["done"], t3 - t0, dict(r.timing),
                      int(getattr(it, "newtonStepsCount", 0)),
-                     int(getattr(it, "newtonJacobiCount", 0)))
+                     int(getattr(it, "newtonJacobiCount", 0)), stop.name)

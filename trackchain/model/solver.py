@@ -6,9 +6,65 @@ verbose level, ``TRACKCHAIN_SOLVER_STATS`` = 1 prints Exudyn's solver statistics
 
 from __future__ import annotations
 
+import math
 import os
+import signal
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 from trackchain.params import Simulation
+
+#: the signals that end a run like a failure (records written, ``completed = false``) and the
+#: exit codes of ``trackchain simulate`` for them (128 + the signal number)
+STOP_SIGNALS = {"SIGINT": 130, "SIGTERM": 143}
+
+
+class StopRequest:
+    """The name of the first stop signal received ("SIGINT", "SIGTERM"), "" before one."""
+
+    def __init__(self) -> None:
+        self.name = ""
+
+
+@contextmanager
+def stop_on_signals(stop: StopRequest | None = None) -> Iterator[StopRequest]:
+    """While inside, SIGINT (Ctrl-C) and SIGTERM (a scheduler's or a pool's stop) neither
+    raise nor kill: they set the yielded :class:`StopRequest`, which the step loop reads at
+    its next step and ends the run there, its records kept. The previous handlers come back
+    on exit. Outside the main thread (a thread pool's worker) nothing is installed."""
+    stop = stop or StopRequest()
+
+    def handler(signum, _frame) -> None:
+        stop.name = stop.name or signal.Signals(signum).name
+
+    previous = {}
+    try:
+        for name in STOP_SIGNALS:
+            sig = getattr(signal, name)
+            previous[sig] = signal.signal(sig, handler)
+    except ValueError:  # not the main thread
+        pass
+    try:
+        yield stop
+    finally:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+
+@contextmanager
+def quiet_allocation_check() -> Iterator[None]:
+    """Exudyn's solver warns of "a large amount of memory allocations ... solver may be
+    slow" after every run whose user functions allocate each step (the loads set from Python
+    every step do); the check has no switch, only a threshold, which is raised to infinity
+    while inside: that one warning is silenced, nothing else."""
+    import exudyn.solver as es
+
+    old = es.solverCheckMemoryAllocationsThreshold
+    es.solverCheckMemoryAllocationsThreshold = math.inf
+    try:
+        yield
+    finally:
+        es.solverCheckMemoryAllocationsThreshold = old
 
 
 def simulation_settings(sim: Simulation, h: float, steps: int, newton: dict | None = None):
@@ -41,7 +97,8 @@ def solve(mbs, ss, t_reached) -> tuple[bool, str]:
     import exudyn as exu
 
     try:
-        success = mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+        with quiet_allocation_check():
+            success = mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
     except KeyboardInterrupt:
         return False, f"interrupted by the user (Ctrl-C) at t = {t_reached():.5f} s"
     except Exception as exc:  # Exudyn raises on solver failure
