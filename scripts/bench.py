@@ -1,4 +1,4 @@
-"""Benchmarks: wall times written to a JSON file (quoted in the README), never asserted.
+"""Benchmarks: wall times written to a JSON file (quoted in docs/benchmarks.md), never asserted.
 
 fe_link: per mesh resolution, the wall seconds of meshing, of assembling K and M, and of
 the free-free modal analysis for 20 elastic modes (consistent mass).

@@ -32,7 +32,7 @@ def compared(tmp_path_factory):
 
 def test_links_45_55_flexible_leave_the_vehicle_motion_as_the_rigid_one(compared):
     """The decoupling assumption at the vehicle's level: the chassis' speed history stays
-    within 1 % of the rigid run's peak (measured 2026-12-16: see README)."""
+    within 1 % of the rigid run's peak (measured 2026-12-16: see docs/findings.md)."""
     out, c = compared
     cpl = c["coupled_vs_decoupled"]
     assert abs(cpl["chassis_velocity_x"]["peak_diff_pct"]) < 1.0
