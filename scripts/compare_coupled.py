@@ -18,10 +18,10 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from trackchain.cli import HelpFormatter
+from trackchain.app.args import HelpFormatter
+from trackchain.app.jobs import RESULTS, checked_params, postprocess_job, simulate_job
 from trackchain.errors import InputError
 from trackchain.io.files import write_json
-from trackchain.jobs import RESULTS, checked_params, postprocess_job, simulate_job
 from trackchain.params import load_params, with_changes
 from trackchain.topology import Topology
 

@@ -21,10 +21,10 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from trackchain.cli import HelpFormatter
+from trackchain.app.args import HelpFormatter
+from trackchain.app.jobs import checked_params
 from trackchain.errors import InputError
 from trackchain.io.files import write_json
-from trackchain.jobs import checked_params
 from trackchain.params import load_params
 
 

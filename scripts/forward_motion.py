@@ -14,15 +14,15 @@ import json
 import sys
 from collections.abc import Sequence
 
-from trackchain.cli import HelpFormatter, add_case_option
-from trackchain.errors import InputError
-from trackchain.jobs import (
+from trackchain.app.args import HelpFormatter, add_case_option
+from trackchain.app.jobs import (
     checked_params,
     default_out,
     figures_job,
     postprocess_job,
     simulate_job,
 )
+from trackchain.errors import InputError
 from trackchain.params import load_params
 from trackchain.topology import Topology
 

@@ -19,7 +19,7 @@ from collections.abc import Sequence
 import numpy as np
 import scipy
 
-from trackchain.cli import HelpFormatter
+from trackchain.app.args import HelpFormatter
 from trackchain.errors import InputError
 from trackchain.fe_link.convergence import convergence_study
 from trackchain.io.files import write_json

@@ -11,7 +11,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from trackchain.cli import HelpFormatter, format_modes_table
+from trackchain.app.args import HelpFormatter
+from trackchain.app.cli import format_modes_table
 from trackchain.errors import InputError
 from trackchain.fe_link.link import analyse_link
 from trackchain.io.files import write_json

@@ -19,7 +19,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from trackchain.cli import HelpFormatter
+from trackchain.app.args import HelpFormatter
 from trackchain.errors import InputError
 from trackchain.io.files import write_json
 

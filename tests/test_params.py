@@ -158,7 +158,7 @@ def test_to_toml_loads_back_to_identical_parameters(tmp_path, overlay):
 
 
 def test_params_command_prints_the_resolved_file(tmp_path, capsys):
-    from trackchain.cli import main
+    from trackchain.app.cli import main
 
     f = tmp_path / "p.toml"
     f.write_text("[chassis]\nmass = 12000\n")
@@ -200,7 +200,7 @@ def test_to_toml_round_trips_any_valid_value():
 def test_records_fall_on_steps_at_a_fixed_interval():
     """output_dt a whole multiple of dt, t_end of both: refused with the nearest values;
     --dt picks the record interval nearest to 1 ms that divides the run."""
-    from trackchain.jobs import checked_params
+    from trackchain.app.jobs import checked_params
 
     p = load_params()
     with pytest.raises(ParameterError, match=r"simulation.t_end = 3.5: must be a whole "

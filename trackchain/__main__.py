@@ -2,6 +2,6 @@
 
 import sys
 
-from trackchain.cli import main
+from trackchain.app.cli import main
 
 sys.exit(main())

@@ -571,7 +571,7 @@ class Fatigue:
 CONTACT_BACKENDS = ("numba", "numpy")
 # how the contact forces enter a step: held from the predicted state ("lagged", explicit), or
 # with each link's contact stiffness and damping in Newton's Jacobian ("implicit",
-# model/contact_jacobian.py)
+# model/contact/jacobian.py)
 CONTACT_COUPLINGS = ("lagged", "implicit")
 
 

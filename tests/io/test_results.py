@@ -12,11 +12,11 @@ import h5py
 import numpy as np
 import pytest
 
-from trackchain.cli import main
+from trackchain.app.cli import main
+from trackchain.app.jobs import checked_params, postprocess_job, simulate_job
 from trackchain.errors import FileFormatError
 from trackchain.io.results import read_postproc, read_results
 from trackchain.io.schema import PostprocRecord, RunRecord, datasets, flatten
-from trackchain.jobs import checked_params, postprocess_job, simulate_job
 from trackchain.params import load_params
 
 

@@ -17,14 +17,14 @@ import meshio
 import numpy as np
 import pytest
 
-from trackchain import cli
-from trackchain.export_vtk import export_vtk
+from trackchain.app import cli
+from trackchain.app.export_vtk import export_vtk
+from trackchain.app.jobs import checked_params, postprocess_job, simulate_job
 from trackchain.fe_link.link import build_link, link_mesh, link_modes, link_stress_modes
 from trackchain.fe_link.stress import von_mises
 from trackchain.io import vtk_series
 from trackchain.io.results import read_postproc, read_results, write_postproc
 from trackchain.io.vtk_series import KIND_CODE, box, cylinder, read_pvd
-from trackchain.jobs import checked_params, postprocess_job, simulate_job
 from trackchain.kinematics import rotation_from_ep
 from trackchain.params import load_params
 from trackchain.postproc.pipeline import pick_stresses, postprocess_link, to_record
@@ -281,7 +281,7 @@ def test_registered_in_the_trackchain_command(run_dir, tmp_path, capsys):
 
 
 def test_the_export_loads_no_exudyn(run_dir, tmp_path):
-    code = ("import sys; from trackchain.export_vtk import export_vtk; "
+    code = ("import sys; from trackchain.app.export_vtk import export_vtk; "
             f"export_vtk({str(run_dir)!r}, {str(tmp_path / 'x')!r}, every=10); "
             "print('exudyn' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

@@ -15,13 +15,14 @@ import pytest
 
 from trackchain.errors import ParameterError
 from trackchain.model.assembly import build_vehicle, drive_speed
-from trackchain.model.contact import BodyStates
-from trackchain.model.contact_laws import bump_profile, ground_gap
+from trackchain.model.contact.laws import ground_gap
+from trackchain.model.contact.states import BodyStates
 from trackchain.model.coupling import Runner
 from trackchain.model.layout import build_layout
 from trackchain.model.simulate import run
 from trackchain.params import CASES, load_params, with_changes
 from trackchain.postproc.cases import case_summary, chassis_motion, kinematic_yaw_rate
+from trackchain.road import bump_profile
 from trackchain.topology import CONTACT_KINDS as KINDS
 from trackchain.topology import Topology
 

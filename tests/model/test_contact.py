@@ -9,7 +9,7 @@ wheel on a link: per link-wheel pair, shared by the two rails); side stops resto
 import numpy as np
 import pytest
 
-from trackchain.model.contact import BodyStates
+from trackchain.model.contact.states import BodyStates
 from trackchain.model.coupling import Runner
 from trackchain.params import load_params
 from trackchain.topology import CONTACT_KINDS as KINDS

@@ -21,8 +21,9 @@ from hypothesis import strategies as st
 from tests.model.test_contact_kernel import everything_at_once
 from trackchain.errors import ParameterError
 from trackchain.kinematics import G_global, omega_global, rotation_from_ep
-from trackchain.model import contact_jacobian as cj
-from trackchain.model.contact import BodyStates, ContactModel
+from trackchain.model.contact import jacobian as cj
+from trackchain.model.contact.forces import ContactModel
+from trackchain.model.contact.states import BodyStates
 from trackchain.model.coupling import Runner
 from trackchain.model.simulate import run
 from trackchain.params import load_params, with_changes

@@ -17,11 +17,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from trackchain.model.contact import BACKENDS, BodyStates, ContactModel
-from trackchain.model.contact_laws import bump_profile, tooth_gap
+from trackchain.model.contact.forces import BACKENDS, ContactModel
+from trackchain.model.contact.laws import tooth_gap
+from trackchain.model.contact.states import BodyStates
 from trackchain.model.coupling import Runner
 from trackchain.model.simulate import run
 from trackchain.params import load_params
+from trackchain.road import bump_profile
 from trackchain.topology import CHASSIS
 from trackchain.topology import CONTACT_KINDS as KINDS
 

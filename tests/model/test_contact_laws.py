@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from trackchain.model import contact_laws as law
+from trackchain.model.contact import laws as law
 
 finite = st.floats(-1e3, 1e3)
 

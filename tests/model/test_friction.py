@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from trackchain.fe_link.mesh import ground_point_targets
-from trackchain.model.contact import BodyStates
+from trackchain.model.contact.states import BodyStates
 from trackchain.model.coupling import Runner
 from trackchain.params import load_params
 from trackchain.topology import CONTACT_KINDS as KINDS

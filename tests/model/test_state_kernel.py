@@ -1,4 +1,4 @@
-"""The compiled body states (model/state_kernel.py) against the numpy reference they replace
+"""The compiled body states (model/contact/state_kernel.py) against the numpy reference they replace
 (coupling.predict_positions, kinematics.rotation_from_ep and omega_global): bit for bit, on
 random coordinates and on a short vehicle run."""
 
@@ -8,9 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from trackchain.kinematics import omega_global, rotation_from_ep
+from trackchain.model.contact.state_kernel import body_states
 from trackchain.model.coupling import Runner, predict_positions
 from trackchain.model.simulate import run
-from trackchain.model.state_kernel import body_states
 from trackchain.params import load_params, with_changes
 
 

@@ -8,8 +8,8 @@ reaction between neighbours.
 import numpy as np
 import pytest
 
+from trackchain.app.jobs import checked_params, simulate_job
 from trackchain.io.results import read_results
-from trackchain.jobs import checked_params, simulate_job
 from trackchain.params import load_params
 from trackchain.postproc.equilibrium import link_reactions, newton_euler_residual
 

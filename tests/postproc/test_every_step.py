@@ -113,7 +113,7 @@ def test_links_at_the_chain_ends_recorded_every_step(tmp_path, capsys):
     """Links next to the cut joints (23, 64, 65, 106): their every-step records carry the cut
     forces; their reactions equal the full records' and balance their Newton-Euler
     equations. Also through the command line (--record-links)."""
-    from trackchain.cli import main
+    from trackchain.app.cli import main
     from trackchain.io.results import read_results
 
     out = tmp_path / "run"

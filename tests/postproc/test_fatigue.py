@@ -9,10 +9,10 @@ import h5py
 import numpy as np
 import pytest
 
-from trackchain.cli import main
+from trackchain.app.cli import main
+from trackchain.app.jobs import checked_params, simulate_job
 from trackchain.fe_link.stress import principal_stresses, von_mises
 from trackchain.io.results import read_postproc
-from trackchain.jobs import checked_params, simulate_job
 from trackchain.params import (
     ParameterError,
     default_config_path,

@@ -7,10 +7,10 @@ import h5py
 import numpy as np
 import pytest
 
-from trackchain.cli import main
+from trackchain.app.cli import main
+from trackchain.app.jobs import checked_params, simulate_job
 from trackchain.io.results import read_postproc, read_results
 from trackchain.io.vtu import read_cell_field
-from trackchain.jobs import checked_params, simulate_job
 from trackchain.params import load_params
 from trackchain.postproc.pipeline import postprocess_link
 

@@ -129,7 +129,7 @@ def test_ensemble_small(tmp_path):
     is the plain run, bit for bit, whose summary.json reports the same ranking."""
     import numpy as np
 
-    from trackchain.jobs import checked_params
+    from trackchain.app.jobs import checked_params
     from trackchain.model.coupling import Runner
     from trackchain.model.simulate import Perturbation, perturb_initial_state, run
     from trackchain.params import load_params
@@ -238,7 +238,7 @@ def test_stress_routes_small(tmp_path, capsys):
     """A 0.02 s run (link 50 recorded every step) on the coarse mesh with a quick reference
     (60 modes and the static rest): every route reported against it; with all 60 modes the
     corrected route is the reference itself."""
-    from trackchain.jobs import checked_params, simulate_job
+    from trackchain.app.jobs import checked_params, simulate_job
     from trackchain.params import load_params
 
     run = tmp_path / "run"
@@ -261,7 +261,7 @@ def test_integrator_damping_small(tmp_path, capsys):
     """A 0.02 s run (link 50 recorded every step): the ten modes' response integrated by
     Exudyn at the run's step and at a fortieth of it, against the exact one: the finer step
     is the closer, and within 1 % at the named elements (the paper run's measured bound)."""
-    from trackchain.jobs import checked_params, simulate_job
+    from trackchain.app.jobs import checked_params, simulate_job
     from trackchain.params import load_params
 
     run = tmp_path / "run"
@@ -286,7 +286,7 @@ def test_coupled_stress_small(tmp_path, capsys):
     markers' interface nodes changes the stress far from the bores (shoe plate, rail web)
     less than next to them (pin region; Saint-Venant); a link without every-step records
     refused, naming --record-links."""
-    from trackchain.jobs import checked_params, simulate_job
+    from trackchain.app.jobs import checked_params, simulate_job
     from trackchain.params import load_params
 
     run = tmp_path / "run"

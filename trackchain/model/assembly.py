@@ -441,7 +441,7 @@ def _add_contact_stiffness(veh: Vehicle) -> None:
     """With ``simulation.contact_coupling = "implicit"``: one ``ObjectGenericODE2`` on each
     rigid link's node, whose 7 x 7 stiffness and damping matrices and force vector carry the
     linearised change of the link's contact forces over a step (set every step by the
-    coupling, :mod:`trackchain.model.contact_jacobian`); zero until then. One object a link,
+    coupling, :mod:`trackchain.model.contact.jacobian`); zero until then. One object a link,
     not one over all links: one object over the 84 links' 588 coordinates made every
     Jacobian 20 ms slower (measured; its local Jacobian is a dense matrix)."""
     if veh.params.simulation.contact_coupling != "implicit":

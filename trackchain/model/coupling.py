@@ -6,7 +6,7 @@ The forces are computed at the start of each step from the state predicted to it
 :func:`predict_positions` for its stability under generalized-alpha). With
 ``simulation.contact_coupling = "implicit"`` each link's forces are also linearised about
 that state, their stiffness and damping inside Exudyn's Newton iteration
-(:mod:`trackchain.model.contact_jacobian`).
+(:mod:`trackchain.model.contact.jacobian`).
 """
 
 from __future__ import annotations
@@ -18,8 +18,10 @@ import numpy as np
 
 from trackchain.kinematics import omega_body, omega_global, rotation_from_ep
 from trackchain.model.assembly import Vehicle, build_vehicle
-from trackchain.model.contact import BodyStates, ContactForces, ContactModel, _cross
-from trackchain.model.contact_jacobian import Linearisation, linearise, settle
+from trackchain.model.contact.forces import ContactModel
+from trackchain.model.contact.jacobian import Linearisation, linearise, settle
+from trackchain.model.contact.states import BodyStates, ContactForces
+from trackchain.model.contact.states import cross as _cross
 from trackchain.model.flexible import contact_modal_forces
 from trackchain.model.tensioner import stop_loads
 from trackchain.params import Params
@@ -107,7 +109,7 @@ class Runner:
         self.row_chassis = row[CHASSIS]
         self.stop_force = np.zeros((len(self.tension_idlers), 3))  # on the idlers, global N
         self._chassis_loaded = True
-        # the implicit coupling (simulation.contact_coupling, contact_jacobian.py): an
+        # the implicit coupling (simulation.contact_coupling, contact/jacobian.py): an
         # ObjectGenericODE2 on each link's node, and the linearisation of the step under way
         self.implicit = self.veh.contact_stiffness is not None
         self._lin_loaded = np.ones(n_l, bool)  # links whose K, D were last set non-zero
@@ -151,7 +153,7 @@ class Runner:
         :func:`predict_positions` (velocities are left at t)."""
         q, qt, qtt = coords if coords is not None else self.current_coordinates()
         if self.contact.backend == "numba":  # the same arithmetic compiled (bit-identical)
-            from trackchain.model.state_kernel import body_states
+            from trackchain.model.contact.state_kernel import body_states
 
             return BodyStates(*body_states(q, qt, qtt, float(predict)))
         if predict:
@@ -213,7 +215,7 @@ class Runner:
         """The implicit coupling: each link's contact stiffness K and damping D (7 x 7, its
         Exudyn coordinates) about the predicted state ``links`` (forces ``cf``), set on its
         ObjectGenericODE2 with the force vector K q* + D q_t*, so that it adds
-        -K (q - q*) - D (q_t - q_t*) to the loads' forces (contact_jacobian.py)."""
+        -K (q - q*) - D (q_t - q_t*) to the loads' forces (contact/jacobian.py)."""
         q, qt, qtt = coords
         rl = self.rows_links
         q_lin, qt_lin = predict_positions(q[rl], qt[rl], qtt[rl], dt), qt[rl]

@@ -226,7 +226,7 @@ def build_layout(params: Params) -> Layout:
 def _wheel_overlap(centre: np.ndarray, radius: float, rear: np.ndarray, front: np.ndarray,
                    angle: np.ndarray, g) -> float:
     """Largest overlap (m) of a wheel (side view) with the rail tops of the links."""
-    from trackchain.model.contact_laws import circle_on_segment
+    from trackchain.model.contact.laws import circle_on_segment
 
     mid = 0.5 * (rear + front)
     c, s_ = np.cos(angle), np.sin(angle)

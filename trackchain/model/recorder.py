@@ -15,7 +15,7 @@ import numpy as np
 
 from trackchain.io.schema import FlexibleRecord, RunInfo, RunRecord, build, datasets
 from trackchain.kinematics import omega_body, rotation_from_ep
-from trackchain.model.contact import ContactForces, application_points
+from trackchain.model.contact.states import ContactForces, application_points
 from trackchain.model.coupling import Runner
 from trackchain.model.flexible import named_stresses
 from trackchain.topology import CONTACT_KINDS, SIDES

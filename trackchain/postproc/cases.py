@@ -12,7 +12,7 @@ import numpy as np
 
 from trackchain.io.schema import RunRecord
 from trackchain.kinematics import rotation_from_ep
-from trackchain.model.contact_laws import bump_profile
+from trackchain.road import bump_profile
 from trackchain.topology import CHASSIS, CONTACT_KINDS, WHEEL_KINDS
 
 WHEEL_CONTACTS = ("sprocket", "rollers", "carrier", "idler")

@@ -25,7 +25,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from trackchain.fe_link.link import LinkFE
-from trackchain.fe_link.loads import distribute_wrench  # noqa: F401 (re-exported)
 from trackchain.kinematics import GRAVITY
 
 KIND_SETS = {"sprocket": "bushing_surface", "rollers": "rail_tops", "carrier": "rail_tops",

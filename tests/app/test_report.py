@@ -1,4 +1,4 @@
-"""The paper-reproduction report (trackchain.report, `trackchain reproduce`).
+"""The paper-reproduction report (trackchain.app.report, `trackchain reproduce`).
 
 References: the paper's numbers (trackchain/data/paper_reference.json); each verdict against
 its stated tolerance, on hand-made inputs either side of it; the HTML readable offline (every
@@ -9,9 +9,8 @@ import re
 
 import pytest
 
-from trackchain.cli import main
-from trackchain.fe_link.link import paper_reference
-from trackchain.report import (
+from trackchain.app.cli import main
+from trackchain.app.report import (
     TOL_SPEED,
     build_report,
     table1,
@@ -19,6 +18,7 @@ from trackchain.report import (
     to_markdown,
     vehicle_table,
 )
+from trackchain.fe_link.link import paper_reference
 
 PAPER = paper_reference()
 

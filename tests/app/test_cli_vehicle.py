@@ -6,7 +6,7 @@ import h5py
 import numpy as np
 import pytest
 
-from trackchain.cli import main
+from trackchain.app.cli import main
 from trackchain.io.results import read_results
 
 

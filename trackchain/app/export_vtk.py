@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from trackchain.app.args import subparser
 from trackchain.errors import FileFormatError, InputError
 
 RESULTS, POSTPROC = "results.h5", "postproc.h5"
@@ -298,17 +299,9 @@ def export_vtk(run_dir: str | Path, out: str | Path | None = None, every: int | 
 # --------------------------------------------------------------------------------------------
 # the command
 # --------------------------------------------------------------------------------------------
-def _subparser(sub, name: str, help_: str) -> argparse.ArgumentParser:
-    try:  # the trackchain command's help formatting (imported here: cli may import us)
-        from trackchain.cli import _parser
-    except ImportError:
-        return sub.add_parser(name, help=help_, description=help_)
-    return _parser(sub, name, help_)
-
-
 def add_export_vtk(sub) -> argparse.ArgumentParser:
     """Add ``export-vtk`` to the subparsers ``sub`` of the trackchain command."""
-    p = _subparser(sub, "export-vtk", "ParaView time series of the run in DIR: "
+    p = subparser(sub, "export-vtk", "ParaView time series of the run in DIR: "
                    "DIR/vtk/run.pvd and one .vtu per exported record")
     p.add_argument("dir", help="run folder holding results.h5 (and postproc.h5)")
     p.add_argument("--every", type=int, default=None, metavar="N",

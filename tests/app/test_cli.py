@@ -5,7 +5,7 @@ import json
 import meshio
 import numpy as np
 
-from trackchain.cli import main
+from trackchain.app.cli import main
 from trackchain.params import default_config_path
 
 
@@ -76,7 +76,7 @@ def _help(command, capsys):
 
 
 def test_help_shows_each_real_default_once(capsys):
-    from trackchain.cli import build_parser
+    from trackchain.app.cli import build_parser
 
     commands = build_parser()._subparsers._group_actions[0].choices
     for command in commands:

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from trackchain.kinematics import G_global
-from trackchain.model.contact import BodyStates, ContactForces
+from trackchain.model.contact.states import BodyStates, ContactForces
 
 # forward-difference steps: position m, rotation rad, velocity m/s, angular velocity rad/s
 # (contact laws change over 1e-4 m penetrations and 1e-2 m/s friction regularisation speeds)
@@ -146,7 +146,7 @@ def wheel_of_contact(cf: ContactForces, wheels_R: np.ndarray, wheel_kind: np.nda
     the wheel of that kind on the link's side nearest to the force's point of application
     (any wheel for the side stops, whose flanges every wheel has). ``wheel_kind`` (ns,) the
     CONTACT_KINDS index of each side's wheels, ``n`` links a side."""
-    from trackchain.model.contact import application_points
+    from trackchain.model.contact.states import application_points
     from trackchain.topology import CONTACT_KINDS
 
     nk, nl = cf.per_kind.shape[:2]
@@ -207,7 +207,7 @@ def linearise(base: ContactForces, jac: LinkJacobians, q_lin: np.ndarray,
     ObjectGenericODE2 and the step's :class:`Linearisation`; ``compiled``: the numba
     arithmetic of :mod:`trackchain.model.linear_kernel` (equal to round-off)."""
     if compiled:
-        from trackchain.model import linear_kernel as lk
+        from trackchain.model.contact import linear_kernel as lk
         from trackchain.topology import CONTACT_KINDS
 
         nl = len(q_lin)
@@ -237,7 +237,7 @@ def settle(lin: Linearisation, q: np.ndarray, qt: np.ndarray, compiled: bool = T
     dq, dqt = q - lin.q_lin, qt - lin.qt_lin
     b = lin.base
     if compiled:
-        from trackchain.model import linear_kernel as lk
+        from trackchain.model.contact import linear_kernel as lk
 
         per_kind, moments = np.empty_like(b.per_kind), np.empty_like(b.moments)
         f_w, m_w = np.empty_like(lin.wheels_R), np.empty_like(lin.wheels_R)

@@ -10,49 +10,16 @@ torques on links and wheels.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from trackchain.fe_link.link import MassProperties
 from trackchain.fe_link.mesh import ground_point_targets
-from trackchain.model import contact_laws as law
+from trackchain.model.contact import laws as law
+from trackchain.model.contact.states import BodyStates, ContactForces, cross
 from trackchain.model.layout import Layout
 from trackchain.params import Params
+from trackchain.road import bump_profile
 from trackchain.topology import CONTACT_KINDS, Topology
-
-
-@dataclass(frozen=True)
-class BodyStates:
-    """Rigid-body states: centre of mass R (n, 3) m, rotation A (n, 3, 3) body->global,
-    velocity v (n, 3) m/s, angular velocity w (n, 3) rad/s (global components)."""
-
-    R: np.ndarray
-    A: np.ndarray
-    v: np.ndarray
-    w: np.ndarray
-
-    def take(self, rows) -> BodyStates:
-        """The states of the bodies ``rows`` (index array)."""
-        return BodyStates(self.R[rows], self.A[rows], self.v[rows], self.w[rows])
-
-
-@dataclass(frozen=True)
-class ContactForces:
-    """per_kind (6, n_links, 3) N global force of each kind on each link; moments
-    (6, n_links, 3) N m its moment about the link's centre of mass (global); link_force/
-    link_torque (n_links, 3) resultant at each link's centre of mass; wheel_force/wheel_torque
-    (n_wheels, 3) on the wheels (about their centres); link_R (n_links, 3) m the links'
-    centres of mass the moments are taken about."""
-
-    per_kind: np.ndarray
-    moments: np.ndarray
-    link_force: np.ndarray
-    link_torque: np.ndarray
-    wheel_force: np.ndarray
-    wheel_torque: np.ndarray
-    link_R: np.ndarray
-
 
 BACKENDS = ("numpy", "numba")  # ContactModel's evaluations: vectorised numpy, compiled
 
@@ -63,7 +30,7 @@ class ContactModel:
     Links are ordered right chain then left chain (2n); wheels per side in the order sprocket,
     idler, rollers (rear to front), carrier (10 per side, 20 in all: paper bodies 3-22).
     ``backend`` (one of ``BACKENDS``): "numpy" evaluates with numpy (the reference), "numba"
-    with the compiled kernel of :mod:`trackchain.model.contact_kernel` (the same laws and
+    with the compiled kernel of :mod:`trackchain.model.contact.kernel` (the same laws and
     pairs, equal to round-off, about 30 times faster a call).
     """
 
@@ -111,10 +78,10 @@ class ContactModel:
             self.kernel()
 
     def kernel(self):
-        """The compiled kernel of this model (:mod:`trackchain.model.contact_kernel`), built
+        """The compiled kernel of this model (:mod:`trackchain.model.contact.kernel`), built
         (and compiled or loaded from numba's cache) at the first call."""
         if self._kernel is None:
-            from trackchain.model.contact_kernel import ContactKernel
+            from trackchain.model.contact.kernel import ContactKernel
 
             self._kernel = ContactKernel(self)
         return self._kernel
@@ -156,9 +123,9 @@ class ContactModel:
                   base: ContactForces):
         """The derivatives of each link's contact forces with respect to its own state about
         ``links`` (forces ``base``), the wheels held:
-        :class:`trackchain.model.contact_jacobian.LinkJacobians` (the implicit coupling).
+        :class:`trackchain.model.contact.jacobian.LinkJacobians` (the implicit coupling).
         Backend "numba": the same forward differences compiled (one call)."""
-        from trackchain.model.contact_jacobian import EPS, LinkJacobians, link_jacobians
+        from trackchain.model.contact.jacobian import EPS, LinkJacobians, link_jacobians
 
         if self.backend == "numba":
             return LinkJacobians(self.kernel().jacobians(links, wheels, dt, self.bump, base,
@@ -168,25 +135,25 @@ class ContactModel:
     # ------------------------------------------------------------------------------------
     def _ground(self, L: BodyStates, per_kind, moment, dt: float) -> None:
         """Nine grouser points of every link within reach of the road (Y = 0, or the bump
-        case's profile: height and normal under each point, ``law.bump_profile``)."""
+        case's profile: height and normal under each point, ``bump_profile``)."""
         c = self.p.contact
         reach = np.linalg.norm(self.ground_pts, axis=1).max()
         above = L.R[..., 1]
         if self.bump is not None:
-            above = above - law.bump_profile(L.R[..., 0], *self.bump)[0]
+            above = above - bump_profile(L.R[..., 0], *self.bump)[0]
         si, li = np.nonzero(above < reach)
         if not len(si):
             return
         A, R, vl, wl = L.A[si, li], L.R[si, li], L.v[si, li], L.w[si, li]
         r = np.swapaxes(A @ self.ground_pts.T, -1, -2)  # (m, 9, 3) arms from CoM
         x = R[:, None] + r
-        v = vl[:, None] + _cross(wl[:, None], r)
+        v = vl[:, None] + cross(wl[:, None], r)
         if self.bump is None:
             delta, ddot = -x[..., 1], -v[..., 1]
             ex = _flat_unit(A[..., 0])[:, None]
             ez = _flat_unit(A[..., 2])[:, None]
         else:
-            delta, nrm = law.ground_gap(x, *law.bump_profile(x[..., 0], *self.bump))
+            delta, nrm = law.ground_gap(x, *bump_profile(x[..., 0], *self.bump))
             ddot = -np.sum(v * nrm, -1)
             ex = _tangent_unit(A[:, None, :, 0], nrm)
             ez = _tangent_unit(A[:, None, :, 2], nrm)
@@ -204,7 +171,7 @@ class ContactModel:
             f += fn[..., None] * nrm
         k = CONTACT_KINDS.index("ground")
         per_kind[k, si, li] = f.sum(1)
-        moment[k, si, li] = _cross(r, f).sum(1)
+        moment[k, si, li] = cross(r, f).sum(1)
 
     def _rails(self, L: BodyStates, W: BodyStates, per_kind, moment, wf, wt, dt: float
                ) -> None:
@@ -243,7 +210,7 @@ class ContactModel:
             q3 = np.concatenate([q[hit], zr[hit, None]], -1) - self.com
             r_l = np.einsum("mij,mj->mi", Ah, q3)  # CoM -> contact point, global
             r_w = L.R[sp, lp] + r_l - W.R[sp, wp]
-            v_rel = (L.v[sp, lp] + _cross(L.w[sp, lp], r_l)) - (W.v[sp, wp] + _cross(
+            v_rel = (L.v[sp, lp] + cross(L.w[sp, lp], r_l)) - (W.v[sp, wp] + cross(
                 W.w[sp, wp], r_w))
             n_g = np.einsum("mij,mj->mi", Ah[:, :, :2], nrm[hit])  # rail -> wheel, global
             ddot = np.sum(v_rel * n_g, -1)
@@ -283,7 +250,7 @@ class ContactModel:
         As = W.A[si, 0]
         n_g = np.einsum("mij,mkj->mki", As[:, :, :2], nrm)  # (m, 3, 3) on the bushing
         rl, rw = r_l[si, li], rel[si, li]
-        v_rel = (L.v[si, li] + _cross(L.w[si, li], rl)) - (W.v[si, 0] + _cross(W.w[si, 0], rw))
+        v_rel = (L.v[si, li] + cross(L.w[si, li], rl)) - (W.v[si, 0] + cross(W.w[si, 0], rw))
         ddot = -np.einsum("mi,mki->mk", v_rel, n_g)
         fn = law.kelvin_voigt(delta, ddot, c.wheel.stiffness, c.wheel.damping)
         f = (fn[..., None] * n_g).sum(1)  # on the link
@@ -305,7 +272,7 @@ class ContactModel:
         ez = A[:, :, 2]
         r_l = -A @ self.com  # CoM -> link origin
         r_w = L.R[si, li] + r_l - W.R[si, wj]
-        v_rel = (L.v[si, li] + _cross(L.w[si, li], r_l)) - (W.v[si, wj] + _cross(W.w[si, wj],
+        v_rel = (L.v[si, li] + cross(L.w[si, li], r_l)) - (W.v[si, wj] + cross(W.w[si, wj],
                                                                                  r_w))
         zdot = np.sum(v_rel * ez, -1)
         mag = ss.stiffness * pen + ss.damping * zdot * (pen != 0)
@@ -326,28 +293,9 @@ class ContactModel:
         """Add pair forces f (m, 3) of the contact kinds k (KINDS indices, per pair or one) on
         links (arms r_l) and their reactions on wheels (arms r_w)."""
         np.add.at(per_kind, (k, si, li), f)
-        np.add.at(moment, (k, si, li), _cross(r_l, f))
+        np.add.at(moment, (k, si, li), cross(r_l, f))
         np.add.at(wf, (si, wj), -f)
-        np.add.at(wt, (si, wj), -_cross(r_w, f))
-
-
-def application_points(F: np.ndarray, M: np.ndarray, R: np.ndarray) -> np.ndarray:
-    """Points (..., 3) m where the forces F (..., 3) N with moments M (..., 3) N m about the
-    centres of mass R (broadcasting) act: the point on each resultant's line nearest the
-    centre of mass (r x F = M with r perpendicular to F); NaN where F = 0."""
-    f2 = np.sum(F**2, -1, keepdims=True)
-    return np.where(f2 > 0, R + _cross(F, M) / np.maximum(f2, 1e-30), np.nan)
-
-
-def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product over the last axis (3), broadcasting; faster than np.cross here."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
-    np.subtract(a1 * b2, a2 * b1, out=out[..., 0])
-    np.subtract(a2 * b0, a0 * b2, out=out[..., 1])
-    np.subtract(a0 * b1, a1 * b0, out=out[..., 2])
-    return out
+        np.add.at(wt, (si, wj), -cross(r_w, f))
 
 
 def _flat_unit(e: np.ndarray) -> np.ndarray:

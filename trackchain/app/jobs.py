@@ -246,9 +246,9 @@ def reproduce_job(out_dir: str | Path, quick: bool = False, progress: bool = Tru
     import scipy
 
     import trackchain
+    from trackchain.app.report import build_report, write_report
     from trackchain.fe_link.link import analyse_link, paper_reference
     from trackchain.params import load_params, to_toml
-    from trackchain.report import build_report, write_report
 
     params = load_params()
     if quick:

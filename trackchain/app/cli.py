@@ -15,38 +15,19 @@ from collections.abc import Sequence
 import numpy as np
 
 import trackchain
+from trackchain.app.args import (
+    add_case_option,
+    add_config,
+    add_progress,
+    subparser,
+)
 from trackchain.errors import InputError
 from trackchain.params import MESH_NAMES, load_params, to_toml
 
 
-class HelpFormatter(argparse.HelpFormatter):
-    """Shows an option's default once, and only where it has one (not None, not a flag)."""
-
-    def _get_help_string(self, action: argparse.Action) -> str:
-        text = action.help or ""
-        if "%(default)" in text or "default:" in text or action.default in (
-                None, False, argparse.SUPPRESS) or not action.option_strings:
-            return text
-        return text + " (default: %(default)s)"
-
-
-def _parser(sub, name: str, help_: str) -> argparse.ArgumentParser:
-    return sub.add_parser(name, help=help_, description=help_, formatter_class=HelpFormatter)
-
-
-def _add_config(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", default=None, metavar="F",
-                   help="parameter file (TOML), an overlay on the packaged paper vehicle: keys "
-                   "it omits keep the packaged values (default: none, the paper vehicle)")
-
-
-def _add_progress(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
-
-
 def _add_params(sub) -> None:
-    p = _parser(sub, "params", "print the fully resolved parameter file (TOML)")
-    _add_config(p)
+    p = subparser(sub, "params", "print the fully resolved parameter file (TOML)")
+    add_config(p)
     p.set_defaults(func=cmd_params)
 
 
@@ -60,8 +41,8 @@ def cmd_params(args: argparse.Namespace) -> int:
 
 
 def _add_modes(sub) -> None:
-    p = _parser(sub, "modes", "free-free modes of the finite element track link")
-    _add_config(p)
+    p = subparser(sub, "modes", "free-free modes of the finite element track link")
+    add_config(p)
     p.add_argument("--mesh", default="paper", help=f"mesh resolution: {'|'.join(MESH_NAMES)}")
     p.add_argument("--n", type=int, default=10, help="number of elastic modes (1-100)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -106,10 +87,10 @@ def format_modes_table(s: dict) -> str:
     return "\n".join(lines)
 
 
-def _vehicle_parser(sub, name: str, help_: str):
+def _vehiclesubparser(sub, name: str, help_: str):
     """A subcommand with the vehicle's common options (--config, --links, --flexible)."""
-    p = _parser(sub, name, help_)
-    _add_config(p)
+    p = subparser(sub, name, help_)
+    add_config(p)
     links = load_params().links
     p.add_argument("--links", default=None, choices=("rigid", "ffrf"),
                    help=f"link model: rigid bodies, or ffrf floating-frame flexible bodies "
@@ -121,29 +102,15 @@ def _vehicle_parser(sub, name: str, help_: str):
     return p
 
 
-def add_case_option(p: argparse.ArgumentParser) -> None:
-    """``--case``: the manoeuvre of the paper's Section 5 (``[case] name``)."""
-    from trackchain.params import CASES
-
-    case = load_params().case
-    p.add_argument("--case", default=None, choices=CASES,
-                   help=f"manoeuvre: forward (both sprockets at [drive] speed), backward "
-                   f"(both at [case.backward] speed, {case.backward.speed:g} rad/s), turning "
-                   f"(skid steer: right {case.turning.right_speed:g}, left "
-                   f"{case.turning.left_speed:g} rad/s) or bump (a {case.bump.height:g} m "
-                   f"half-cosine bump across the road) (default: [case] name, "
-                   f"'{case.name}')")
-
-
 def _add_info(sub) -> None:
-    p = _vehicle_parser(sub, "info", "build the vehicle model and print its counts")
+    p = _vehiclesubparser(sub, "info", "build the vehicle model and print its counts")
     p.add_argument("--json", action="store_true", help="print the counts as JSON")
     p.set_defaults(func=cmd_info)
 
 
 def cmd_info(args: argparse.Namespace) -> int:
     """``trackchain info``: counts read from the built Exudyn system."""
-    from trackchain.jobs import checked_params
+    from trackchain.app.jobs import checked_params
     from trackchain.model.assembly import build_vehicle, system_counts
 
     params = checked_params(load_params(args.config), None, None, args.links,
@@ -158,7 +125,7 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 def _add_simulate(sub) -> None:
     sim = load_params().simulation
-    p = _vehicle_parser(sub, "simulate", "run the vehicle (default: the paper's forward motion)")
+    p = _vehiclesubparser(sub, "simulate", "run the vehicle (default: the paper's forward motion)")
     add_case_option(p)
     p.add_argument("--t-end", type=float, default=None, metavar="T",
                    help=f"simulated time, s (default: [simulation] t_end of the parameter "
@@ -174,14 +141,14 @@ def _add_simulate(sub) -> None:
                    "(default: ./results/simulate-<timestamp>)")
     p.add_argument("--force", action="store_true", help="replace the run in an existing run "
                    "folder (its post-processing and figures are removed)")
-    _add_progress(p)
+    add_progress(p)
     p.set_defaults(func=cmd_simulate)
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
     """``trackchain simulate``: results.h5 and summary.json; exit 1 if the run failed, 130
     or 143 if SIGINT or SIGTERM ended it (the records up to then written)."""
-    from trackchain.jobs import checked_params, default_out, simulate_job
+    from trackchain.app.jobs import checked_params, default_out, simulate_job
     from trackchain.model.solver import STOP_SIGNALS
 
     params = checked_params(load_params(args.config), args.t_end, args.dt, args.links,
@@ -199,7 +166,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
 
 
 def _add_postprocess(sub) -> None:
-    p = _parser(sub, "postprocess", "reactions, modal forces, modal response and stresses "
+    p = subparser(sub, "postprocess", "reactions, modal forces, modal response and stresses "
                 "from DIR/results.h5")
     p.add_argument("dir", help="run folder holding results.h5")
     p.add_argument("--link", type=int, default=50, help="link number (a right- or left-chain "
@@ -222,12 +189,12 @@ def _add_postprocess(sub) -> None:
                    "element of the link: rainflow counting and Miner's sum with the run's "
                    "[fatigue] S-N curve, dynamic against static (about 20 s for the paper "
                    "run)")
-    _add_progress(p)
+    add_progress(p)
     p.set_defaults(func=cmd_postprocess)
 
 
 def cmd_postprocess(args: argparse.Namespace) -> int:
-    from trackchain.jobs import postprocess_job
+    from trackchain.app.jobs import postprocess_job
 
     s = postprocess_job(args.dir, args.link, args.modes, args.force,
                         progress=not args.no_progress, fatigue=args.fatigue,
@@ -244,16 +211,16 @@ def cmd_postprocess(args: argparse.Namespace) -> int:
 
 
 def _add_figures(sub) -> None:
-    p = _parser(sub, "figures", "the paper's figures from the files in DIR")
+    p = subparser(sub, "figures", "the paper's figures from the files in DIR")
     p.add_argument("dir", help="run folder holding results.h5 (and postproc.h5)")
     p.add_argument("--link", type=int, default=50, help="link number (23-106 for the paper "
                    "vehicle)")
-    _add_progress(p)
+    add_progress(p)
     p.set_defaults(func=cmd_figures)
 
 
 def cmd_figures(args: argparse.Namespace) -> int:
-    from trackchain.jobs import figures_job
+    from trackchain.app.jobs import figures_job
 
     paths = figures_job(args.dir, args.link, progress=not args.no_progress)
     print("\n".join(str(p) for p in paths))
@@ -261,7 +228,7 @@ def cmd_figures(args: argparse.Namespace) -> int:
 
 
 def _add_reproduce(sub) -> None:
-    p = _parser(sub, "reproduce", "the paper's case in one go: simulate, post-process, "
+    p = subparser(sub, "reproduce", "the paper's case in one go: simulate, post-process, "
                 "figures, link modes and a report comparing each paper number with ours")
     p.add_argument("--out", default=None, metavar="DIR", help="output folder (default: "
                    "./results/reproduce-<timestamp>)")
@@ -269,13 +236,13 @@ def _add_reproduce(sub) -> None:
                    "pipeline, not the paper case")
     p.add_argument("--force", action="store_true", help="replace the files of an existing "
                    "output folder")
-    _add_progress(p)
+    add_progress(p)
     p.set_defaults(func=cmd_reproduce)
 
 
 def cmd_reproduce(args: argparse.Namespace) -> int:
     """``trackchain reproduce``: report.md and report.html beside every run file."""
-    from trackchain.jobs import default_out, reproduce_job
+    from trackchain.app.jobs import default_out, reproduce_job
 
     out = args.out or default_out("reproduce")
     r = reproduce_job(out, quick=args.quick, progress=not args.no_progress, force=args.force)
@@ -298,8 +265,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_postprocess(sub)
     _add_figures(sub)
     _add_reproduce(sub)
-    from trackchain.export_vtk import add_export_vtk
-    from trackchain.sweep import add_sweep
+    from trackchain.app.export_vtk import add_export_vtk
+    from trackchain.app.sweep import add_sweep
 
     add_export_vtk(sub)
     add_sweep(sub)

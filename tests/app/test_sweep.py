@@ -1,4 +1,4 @@
-"""``trackchain sweep`` (trackchain.sweep): the spec's checks before any run, and short runs
+"""``trackchain sweep`` (trackchain.app.sweep): the spec's checks before any run, and short runs
 on local Dask clusters of two worker processes (a rerun skips the finished runs, a failed
 run is reported while the others complete)."""
 
@@ -6,8 +6,8 @@ import csv
 
 import pytest
 
-from trackchain import cli
-from trackchain import sweep as sw
+from trackchain.app import cli
+from trackchain.app import sweep as sw
 from trackchain.params import load_params
 
 SHORT = '[sweep.set]\n"simulation.t_end" = 0.01\n'

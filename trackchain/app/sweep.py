@@ -55,6 +55,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from trackchain.app.args import HelpFormatter
 from trackchain.errors import InputError, ParameterError
 from trackchain.io.files import atomic_path, write_json
 from trackchain.params import Params, load_params, params_from_dict, read_toml, to_toml
@@ -381,7 +382,7 @@ def run_one(params: Params, out_dir: str) -> dict:
     """One run in a worker (``simulate_job``, no progress bar): ``{"status": "done" or
     "failed", "message", "summary" (None if it raised), "job_s"}``. An exception is caught
     and becomes the message, so that the other runs go on."""
-    from trackchain.jobs import simulate_job
+    from trackchain.app.jobs import simulate_job
 
     t0 = time.perf_counter()
     try:
@@ -617,7 +618,6 @@ def _write_outputs(sweep: Sweep, out: Path, rows: list[dict], wall_s: float | No
 # --------------------------------------------------------------------------------------------
 def add_sweep(sub) -> None:
     """Register ``trackchain sweep`` on the sub-parsers ``sub`` of the command line."""
-    from trackchain.cli import HelpFormatter
 
     help_ = "independent vehicle runs over a grid or list of parameter changes (Dask)"
     p = sub.add_parser("sweep", help=help_, description=help_, formatter_class=HelpFormatter)

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from trackchain.cli import main
+from trackchain.app.cli import main
 from trackchain.io.results import read_results
 
 

@@ -1,5 +1,5 @@
 """The contact model's forces as one compiled kernel (numba): the same laws, pairs and order
-of accumulation as :meth:`trackchain.model.contact.ContactModel.evaluate` (numpy), in loops
+of accumulation as :meth:`trackchain.model.contact.forces.ContactModel.evaluate` (numpy), in loops
 over links, grouser points and wheels.
 
 The numpy path pays numpy's per-call overhead on many small arrays; here one call does it all.
@@ -24,7 +24,7 @@ import time
 import numpy as np
 from numba import njit
 
-from trackchain.model.contact import BodyStates, ContactForces
+from trackchain.model.contact.states import BodyStates, ContactForces
 from trackchain.topology import CONTACT_KINDS
 
 # float constants (ContactKernel.fc)
@@ -76,7 +76,7 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 @njit(cache=True)
 def _bump_profile(x, height, length, start):
-    """law.bump_profile at one x: (height, slope)."""
+    """trackchain.road.bump_profile at one x: (height, slope)."""
     s = (x - start) / length
     if s >= 0.0 and s <= 1.0:
         k = 2 * np.pi
@@ -558,7 +558,7 @@ def _c(a: np.ndarray) -> np.ndarray:
 
 
 class ContactKernel:
-    """A :class:`~trackchain.model.contact.ContactModel`'s constants packed for
+    """A :class:`~trackchain.model.contact.forces.ContactModel`'s constants packed for
     :func:`contact_forces`, its scratch arrays, and the call. Built once per model (the
     model's attributes are read here, except ``bump``: passed to :meth:`evaluate`).
 
@@ -647,7 +647,7 @@ class ContactKernel:
                   bump: tuple[float, float, float] | None, base: ContactForces,
                   eps: tuple[float, float, float, float]) -> np.ndarray:
         """The forward-difference Jacobians (kinds, 2n, 6, 12) of
-        :func:`trackchain.model.contact_jacobian.link_jacobians`, compiled; ``base``: the
+        :func:`trackchain.model.contact.jacobian.link_jacobians`, compiled; ``base``: the
         forces of these states (:meth:`evaluate`)."""
         nk, nl, nw = len(CONTACT_KINDS), 2 * self.n, 2 * self.ns
         J = np.empty((nk, nl, 6, 12))
