@@ -1,5 +1,5 @@
 """The coupled (ffrf) route's stress against the full-FE reference driven by the same run's
-own loads, and what separates them (docs/model.md section 16): for flexible link --link of
+own loads, and what separates them (docs/flexible.md section 16): for flexible link --link of
 the ffrf run in RUN (its every-step records), the named elements' peaks by the reference
 (400 modes and the static rest), the reference with the pin loads on the joint markers'
 interface nodes, the run's own basis integrated exactly, and the coupled run itself.

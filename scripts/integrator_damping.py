@@ -1,7 +1,7 @@
 """What the coupled route's integrator does to a link's modes: the first ten free-free modes'
 equations of link --link under the loads of the run in RUN (its every-step records),
 integrated by Exudyn's generalized-alpha at the run's step divided by --substeps and at
-each --rho, against their exact response (docs/model.md section 16). Writes --out
+each --rho, against their exact response (docs/flexible.md section 16). Writes --out
 (JSON: the named elements' and each mode's peak error, omega h, the algorithmic damping and
 period ratio per case). About a minute for the paper run.
 """

@@ -1,5 +1,5 @@
 """The link's stress by every route on the same loads, against the full-FE reference
-(docs/model.md section 13).
+(docs/link-stress.md section 13).
 
 For link --link of the run in RUN (its every-step records): the full-FE reference (every
 mode of the paper mesh) and its convergence (fewer modes and the static rest against every

@@ -130,7 +130,7 @@ def test_side_stops_stay_idle_in_the_straight_run(full):
 
 
 def test_mode_1_at_the_engagement_comes_from_the_joints_out_of_plane_loads(full):
-    """docs/model.md section 11: at link 50's sprocket engagement its mode-1 (torsion) modal
+    """docs/link-stress.md section 11: at link 50's sprocket engagement its mode-1 (torsion) modal
     force comes from the joints, not from the sprocket (zero by symmetry) nor any contact;
     the joints' out-of-plane loads (the orientation multipliers) have grown from round-off
     as the chains' mirror symmetry broke."""
@@ -156,7 +156,7 @@ def test_mode_1_at_the_engagement_comes_from_the_joints_out_of_plane_loads(full)
 
 
 def test_stress_routes_against_the_full_fe_reference(full):
-    """docs/model.md section 13 on the paper run: the full-FE reference (every mode of the
+    """docs/link-stress.md section 13 on the paper run: the full-FE reference (every mode of the
     paper mesh) is converged in the sense that 800 modes and the static rest move the named
     peaks by < 0.5 %; the corrected route (80 modes) is within 5 % of it at the named
     elements and at the median over the stressed elements, and converges in the mode

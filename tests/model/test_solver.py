@@ -42,8 +42,9 @@ def _start_and_stop(tmp_path, sig: signal.Signals, after_steps: int, pause: floa
     return p.returncode, json.loads((out / "summary.json").read_text()), err.decode(), out
 
 
+@pytest.mark.parametrize("attempt", [1, 2])
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
-def test_a_signal_ends_the_run_like_a_failure(tmp_path, sig):
+def test_a_signal_ends_the_run_like_a_failure(tmp_path, sig, attempt):
     """At a random step (the bar's count, then a random pause up to 0.3 s, so the signal
     lands anywhere in Exudyn's step or in the pre- and post-step): exit 130 / 143, the
     records up to then readable, the message naming the signal and the time reached."""

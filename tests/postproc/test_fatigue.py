@@ -1,4 +1,4 @@
-"""Fatigue damage per element (docs/model.md section 18): rainflow counting against the
+"""Fatigue damage per element (docs/link-stress.md section 18): rainflow counting against the
 textbook counts, Miner's sum against the analytic damage, the S-N curve's parameters, and
 `postprocess --fatigue` on a short run."""
 
@@ -207,7 +207,7 @@ def test_damage_ratio_marks_where_only_the_dynamic_history_damages():
 # Parameters
 # --------------------------------------------------------------------------------------------
 def test_packaged_curve(sn):
-    """The defaults of [fatigue] (docs/model.md section 18): 290 MPa at 1e6 cycles, m = 5,
+    """The defaults of [fatigue] (docs/link-stress.md section 18): 290 MPa at 1e6 cycles, m = 5,
     the cut-off where that line reaches 1e8 cycles, Goodman with R_m = 1000 MPa."""
     assert (sn.reference_amplitude, sn.reference_cycles, sn.slope) == (290e6, 1e6, 5.0)
     assert sn.cutoff_amplitude == pytest.approx(290e6 * (1e6 / 1e8) ** (1 / 5), rel=5e-3)

@@ -120,7 +120,7 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
                     stress_modes: int | None = None, reference: bool = False) -> dict:
     """``postproc.h5`` and ``postproc_summary.json`` in ``run_dir`` from its results.h5;
     with ``fatigue`` also the fatigue damage of every element of the link (rainflow and
-    Miner with the run's ``[fatigue]`` S-N curve; docs/model.md section 18), of the
+    Miner with the run's ``[fatigue]`` S-N curve; docs/link-stress.md section 18), of the
     reported ``stress`` route; with ``reference`` the full-FE reference (section 13)."""
     from trackchain.io.results import write_postproc
     from trackchain.postproc.pipeline import (
@@ -162,7 +162,7 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
     if coupled is not None:  # an ffrf run's flexible link: its stresses in the coupled run
         s["coupled"] = coupled
     fat = None
-    if fatigue:  # every element's stress history, rainflow and Miner (model.md section 18)
+    if fatigue:  # every element's stress history, rainflow and Miner (link-stress.md section 18)
         from trackchain.postproc.fatigue import fatigue_record, fatigue_summary, link_fatigue
 
         stage("fatigue damage")

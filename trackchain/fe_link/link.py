@@ -125,7 +125,7 @@ MAX_STRESS_MODES = 1000  # the most modes a stress route may be asked for (--str
 def extended_damping_ratios(n_modes: int) -> np.ndarray:
     """Damping ratios (n_modes,) for any number of modes: Table II's for the first ten, and
     for higher modes (which Table II did not measure) the mean of its ten ratios (0.19 %), a
-    constant-ratio (structural) damping; the choice is stated in docs/model.md section 13."""
+    constant-ratio (structural) damping; the choice is stated in docs/link-stress.md section 13."""
     if not (isinstance(n_modes, (int, np.integer)) and not isinstance(n_modes, bool)
             and n_modes >= 1):
         raise ParameterError(f"modes = {n_modes!r}: must be an integer >= 1")

@@ -1,4 +1,4 @@
-"""Loads on the FE link's node sets, free of Exudyn (docs/model.md sections 11 and 13).
+"""Loads on the FE link's node sets, free of Exudyn (docs/link-stress.md sections 11 and 13).
 
 A wrench (force F, moment M about the node set's centroid) is spread over the set's nodes as
 the least-squares rigid (RBE3-like) distribution f_n = F / N + (J^-1 M) x r_n,

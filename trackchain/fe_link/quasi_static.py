@@ -1,5 +1,5 @@
 """The link's quasi-static stress: the inertia-relief static FE response to its loads'
-generalized components (docs/model.md section 13), free of Exudyn.
+generalized components (docs/link-stress.md section 13), free of Exudyn.
 
 Every load the post-processor puts on a link is a combination of a few fixed nodal patterns:
 a wrench (force and moment about the link's centre of mass, body frame) on each loaded node
@@ -27,7 +27,7 @@ from trackchain.fe_link.loads import set_wrench_loads
 from trackchain.fe_link.reduced import attachment_modes
 from trackchain.fe_link.stress import element_stresses
 
-# The loaded node sets by the label the load components use (docs/model.md section 11):
+# The loaded node sets by the label the load components use (docs/link-stress.md section 11):
 # ground contact, the rails' contacts (rollers, carrier, idler, side stops), the sprocket's
 # bushing, the two pin bores.
 LOAD_SETS = {"ground": "ground_points", "rails": "rail_tops", "sprocket": "bushing_surface",

@@ -39,7 +39,7 @@ def _tensor(s: np.ndarray) -> np.ndarray:
 
 
 def von_mises(s: np.ndarray) -> np.ndarray:
-    """Von Mises stress (...,) of Voigt stresses (..., 6), Pa (docs/model.md section 13)."""
+    """Von Mises stress (...,) of Voigt stresses (..., 6), Pa (docs/link-stress.md section 13)."""
     sx, sy, sz, txy, tyz, tzx = np.moveaxis(s, -1, 0)
     return np.sqrt(0.5 * ((sx - sy) ** 2 + (sy - sz) ** 2 + (sz - sx) ** 2)
                    + 3.0 * (txy ** 2 + tyz ** 2 + tzx ** 2))

@@ -337,7 +337,7 @@ def _per_element(unit: str, meaning: str):
 @dataclass(frozen=True)
 class FatigueRecord:
     """Fatigue damage of every element of the post-processed link (``fatigue/`` in
-    postproc.h5, written by ``postprocess --fatigue``; docs/model.md section 18): Miner's
+    postproc.h5, written by ``postprocess --fatigue``; docs/link-stress.md section 18): Miner's
     sum over the rainflow cycles of ``[fatigue] measure`` of the element-centre stress
     history, S-N curve ``[fatigue]`` (in the summary's ``fatigue.sn_curve``), per history
     (``fatigue.duration_s``, the run)."""
@@ -362,7 +362,7 @@ class FatigueRecord:
 @dataclass(frozen=True)
 class CorrectedRecord:
     """The corrected (reported) stress history of the post-processed link as coefficients
-    (``corrected/`` in postproc.h5, with ``--stress corrected``; docs/model.md section 13):
+    (``corrected/`` in postproc.h5, with ``--stress corrected``; docs/link-stress.md section 13):
     sigma(t) = sum_j c_j(t) sigma_j + sum_k (P_k - Q_k / w_k^2)(t) sigma_k, the static
     stresses sigma_j of the load components (fe_link.quasi_static.component_names) and the
     stress modes sigma_k of the first K free-free modes, both recomputed from the FE link."""
@@ -379,7 +379,7 @@ class CorrectedRecord:
 @dataclass(frozen=True)
 class ReferenceRecord:
     """The full-FE reference stress of the post-processed link (``reference/`` in
-    postproc.h5, written by ``postprocess --reference``; docs/model.md section 13): the
+    postproc.h5, written by ``postprocess --reference``; docs/link-stress.md section 13): the
     whole FE model under the same every-step loads, in every mode (or many modes and the
     static rest; summary ``reference.method``)."""
 
@@ -618,7 +618,7 @@ Datasets:
 
 {markdown_table(PostprocRecord)}
 
-Datasets under `fatigue/` (`postprocess --fatigue` only; model.md section 18), `E` the
+Datasets under `fatigue/` (`postprocess --fatigue` only; link-stress.md section 18), `E` the
 elements; damage per history (the run's `fatigue.duration_s` in the summary), S-N curve
 `[fatigue]`:
 
@@ -631,7 +631,7 @@ element's stress with the FE link's static stresses and stress modes:
 
 {markdown_table(CorrectedRecord)}
 
-Datasets under `reference/` (`postprocess --reference` only; model.md section 13), the
+Datasets under `reference/` (`postprocess --reference` only; link-stress.md section 13), the
 full-FE reference stress under the same loads:
 
 {markdown_table(ReferenceRecord)}

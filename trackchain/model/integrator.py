@@ -6,7 +6,7 @@ a run's link (the closed-form damping and period error per mode are
 
 A coupled (ffrf) run integrates the links' elastic coordinates with the vehicle's step and
 spectral radius; this module says how far that moves their response to the same loads
-(docs/model.md section 16; ``scripts/integrator_damping.py``). The small ``mbs`` built here
+(docs/flexible.md section 16; ``scripts/integrator_damping.py``). The small ``mbs`` built here
 holds the modal equations only (one generic node and object), not the vehicle, which
 :mod:`trackchain.model.assembly` alone builds.
 """

@@ -1,10 +1,10 @@
-"""Fatigue damage per element (beyond the paper; docs/model.md section 18): rainflow counting
+"""Fatigue damage per element (beyond the paper; docs/link-stress.md section 18): rainflow counting
 (ASTM E1049-85, the ``rainflow`` package) of a signed scalar of each element's stress history
 and Miner's sum over the cycles with the S-N curve of ``[fatigue]``
 (:class:`trackchain.params.Fatigue`).
 
 The stress history of an element is ``sigma(t) = sum_k P_k(t) sigma_k`` (its stress modes,
-docs/model.md section 13); the post-processor does not store it for every element, so
+docs/link-stress.md section 13); the post-processor does not store it for every element, so
 :func:`modal_element_damage` builds it from the modal coordinates chunk by chunk. Damage is
 that of the history given: for a post-processed run, per ``t_end`` of simulated driving.
 Pure numpy and ``rainflow``.
@@ -115,7 +115,7 @@ def signed_measure(s: np.ndarray, measure: str) -> np.ndarray:
     """The signed scalar (...,) of Voigt stresses (..., 6) that is rainflow counted, Pa:
     ``signed_von_mises`` (von Mises with the sign of the principal stress of largest
     magnitude), ``trace_signed_von_mises`` (with the sign of the hydrostatic stress) or
-    ``max_principal`` (sigma_1). docs/model.md section 18 says why."""
+    ``max_principal`` (sigma_1). docs/link-stress.md section 18 says why."""
     if measure not in FATIGUE_MEASURES:
         raise ParameterError(f"measure = {measure!r}: must be one of "
                              f"{', '.join(FATIGUE_MEASURES)}")

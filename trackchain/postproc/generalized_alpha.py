@@ -1,6 +1,6 @@
 """Generalized-alpha's own damping and period error on an undamped mode, in closed form
 (Chung & Hulbert 1993): what a run's integrator does to a flexible link's modes at omega h
-(docs/model.md section 16; Exudyn's solver checked against it in
+(docs/flexible.md section 16; Exudyn's solver checked against it in
 tests/model/test_integrator.py).
 """
 

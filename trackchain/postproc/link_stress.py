@@ -1,4 +1,4 @@
-"""A link's stress history by four routes on the same loads (docs/model.md section 13), free
+"""A link's stress history by four routes on the same loads (docs/link-stress.md section 13), free
 of Exudyn.
 
 Every route is a linear map sigma(t) = C(t) @ S from coefficients C (n_t, m) to stress shapes
@@ -49,7 +49,7 @@ ROUTES = ("corrected", "modal")  # the stress a post-processing reports (postpro
 STRESS_MODES = {"corrected": 80, "modal": 10}  # default dynamic modes of each route
 # The full-FE reference takes every mode (a dense eigensolution) of a mesh up to this many
 # dofs (the paper mesh's 7455: 1 min); a larger mesh takes REFERENCE_MODES modes and the
-# static response of the rest (docs/model.md section 13 states the convergence of both).
+# static response of the rest (docs/link-stress.md section 13 states the convergence of both).
 DENSE_REFERENCE_DOFS = 12000
 REFERENCE_MODES = 800
 DIRECT_MODES_DOFS = 20000  # above: the modes by convergence.direct_modes (refined meshes)
@@ -245,7 +245,7 @@ def reference_method(model: LinkStressModel) -> str:
 def full_fe_reference(fe: LinkFE, c: np.ndarray, dt: float, elements: dict,
                       load: str = "held", sets: dict = LOAD_SETS,
                       basis: StaticBasis | None = None) -> Reference:
-    """The full-FE reference (docs/model.md section 13) for load components c (n_t, J) at
+    """The full-FE reference (docs/link-stress.md section 13) for load components c (n_t, J) at
     steps dt s: the exact Duhamel response of the reference model's modes plus the static
     response of the others (none with every mode); ``basis`` the static basis of ``sets``
     if already computed."""

@@ -1,4 +1,4 @@
-"""Modal forces of the flexible link by origin (docs/model.md section 11), free of Exudyn.
+"""Modal forces of the flexible link by origin (docs/link-stress.md section 11), free of Exudyn.
 
 Q_k = phi_k^T f with mass-normalised free-free modes phi_k of the FE link and nodal forces f
 in the body frame (origin at the centre of mass):

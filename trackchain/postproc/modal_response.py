@@ -1,7 +1,7 @@
 """Modal response of the elastic link coordinates (Eq. 25-27), free of Exudyn.
 
 P_k'' + 2 zeta_k omega_k P_k' + omega_k^2 P_k = Q_k(t), solved by the Duhamel integral
-(docs/model.md section 12). Two evaluations:
+(docs/link-stress.md section 12). Two evaluations:
 
 - :func:`duhamel_simpson`, the paper's: the convolution integral by composite Simpson's rule
   at every output time, O(n^2): the reference;

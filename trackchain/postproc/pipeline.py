@@ -1,10 +1,11 @@
 """The post-processing of one link of a saved run: reactions, modal forces by origin, modal
-response (dynamic) and the static approach, element stresses (docs/model.md sections 9-13).
+response (dynamic) and the static approach, element stresses (docs/model.md section 9,
+docs/link-stress.md sections 10-13).
 
 The paper's route (``modal``): P'' + 2 zeta w P' + w^2 P = Q with all origins (Duhamel, exact
 recurrence) on the first ten free-free modes; its static approach P = Q / w^2 with the
 contact, joint and gravity forces only (no inertia or centrifugal terms).
-The reported stress (``corrected``, docs/model.md section 13): the inertia-relief static FE
+The reported stress (``corrected``, docs/link-stress.md section 13): the inertia-relief static FE
 response sigma_qs to the loads at each instant plus the dynamic part of 80 modes
 (mode acceleration); its static stress is sigma_qs. Both are computed; the summary gives
 the paper's route beside the reported one, and optionally the full-FE reference.

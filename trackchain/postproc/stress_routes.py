@@ -1,5 +1,5 @@
 """The link's stress by every route on the same loads, against the full-FE reference
-(scripts/stress_routes.py; docs/model.md section 13), free of Exudyn.
+(scripts/stress_routes.py; docs/link-stress.md section 13), free of Exudyn.
 
 For one link of a run with its every-step records: the full-FE reference (every mode of the
 paper mesh), its convergence (fewer modes with the static rest against every mode; the

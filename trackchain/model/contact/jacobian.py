@@ -1,6 +1,6 @@
 """The contact forces' derivatives with respect to each link's own state, and the linearised
 contact of the implicit coupling (``simulation.contact_coupling = "implicit"``), in numpy
-(the reference; :mod:`trackchain.model.linear_kernel` compiles the per-step arithmetic).
+(the reference; :mod:`trackchain.model.contact.linear_kernel` compiles the per-step arithmetic).
 
 The lagged coupling holds the contact forces of the predicted end-of-step state over the
 step. The implicit coupling adds their first-order change with the link's end-of-step state,
@@ -20,7 +20,7 @@ on the wheels over the next step (:func:`wheel_reactions`), so that momentum is 
 Derivatives come from forward differences of the contact evaluation (compiled: 0.25 ms for
 all 12) with every link perturbed at once in each of 12 directions: a link's contact forces
 depend on its own state and the wheels', never on another link's
-(tests/model/test_contact_jacobian.py checks the blocks against single links' differences).
+(tests/model/contact/test_jacobian.py checks the blocks against single links' differences).
 """
 
 from __future__ import annotations
@@ -205,7 +205,7 @@ def linearise(base: ContactForces, jac: LinkJacobians, q_lin: np.ndarray,
               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, Linearisation]:
     """K, D (n, 7, 7), the force vector K (q_lin - q_ref) + D qt_lin (n, 7) of each link's
     ObjectGenericODE2 and the step's :class:`Linearisation`; ``compiled``: the numba
-    arithmetic of :mod:`trackchain.model.linear_kernel` (equal to round-off)."""
+    arithmetic of :mod:`trackchain.model.contact.linear_kernel` (equal to round-off)."""
     if compiled:
         from trackchain.model.contact import linear_kernel as lk
         from trackchain.topology import CONTACT_KINDS

@@ -1,7 +1,7 @@
 """The implicit coupling's per-step arithmetic compiled (numba): the same formulas as
 :func:`~trackchain.model.contact.jacobian.generalized_blocks`, ``wheel_of_contact``,
 ``corrected_forces`` and ``wheel_reactions`` (numpy, the reference), in loops over the links
-(tests/model/test_contact_jacobian.py checks them equal to round-off)."""
+(tests/model/contact/test_jacobian.py checks them equal to round-off)."""
 
 from __future__ import annotations
 

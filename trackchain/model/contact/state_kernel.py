@@ -1,6 +1,6 @@
 """The bodies' states for the contact, compiled (numba): the same arithmetic, in the same
 order, as ``coupling.predict_positions``, ``kinematics.rotation_from_ep`` and
-``kinematics.omega_global`` (tests/model/test_state_kernel.py checks bit-identity)."""
+``kinematics.omega_global`` (tests/model/contact/test_state_kernel.py checks bit-identity)."""
 
 from __future__ import annotations
 

@@ -18,7 +18,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.model.test_contact_kernel import everything_at_once
+from tests.model.contact.test_kernel import everything_at_once
 from trackchain.errors import ParameterError
 from trackchain.kinematics import G_global, omega_global, rotation_from_ep
 from trackchain.model.contact import jacobian as cj

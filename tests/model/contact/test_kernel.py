@@ -302,7 +302,7 @@ def everything_at_once(rng, links: BodyStates, wheels: BodyStates, model: Contac
                        still: bool = False) -> tuple[BodyStates, BodyStates]:
     """Links pressed up to 2 mm into the road, shifted sideways beyond the side stops and
     turned by up to 3 mrad, wheels pressed onto the rails; moving fast or slowly, or with
-    ``still`` at rest. (Also the states of tests/model/test_contact_jacobian.py.)"""
+    ``still`` at rest. (Also the states of tests/model/contact/test_jacobian.py.)"""
     n = len(links.R)
     R = links.R - np.outer(rng.uniform(0, 2e-3, n), [0, 1, 0])
     R += links.A[:, :, 2] * rng.uniform(-0.009, 0.009, n)[:, None]

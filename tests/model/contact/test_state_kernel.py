@@ -42,7 +42,7 @@ def test_a_short_run_is_bit_identical_with_either_state_path(monkeypatch):
     p = with_changes(load_params(), simulation__contact_backend="numba",
                      simulation__record_links="")
     a = run(p, t_end=0.02, progress=False).record
-    import trackchain.model.state_kernel as sk
+    import trackchain.model.contact.state_kernel as sk
 
     def numpy_states(q, qt, qtt, h):
         qq = predict_positions(q, qt, qtt, h) if h else q
