@@ -212,3 +212,18 @@ def test_records_fall_on_steps_at_a_fixed_interval():
     q = checked_params(p, None, 4e-4)
     assert (q.simulation.dt, q.simulation.output_dt) == (4e-4, 8e-4)
     assert checked_params(p, 3.6, 3e-4).simulation.output_dt == pytest.approx(9e-4)
+
+
+def test_contact_gaps_name_their_choices():
+    """links.contact_gaps: "frame" (the default, today's) or "elastic"; anything else is
+    refused naming both, and a stored run without the key reads as "frame"."""
+    from trackchain.params import with_postproc_tables
+
+    assert load_params().links.contact_gaps == "frame"
+    with pytest.raises(ParameterError, match=r"links\.contact_gaps = 'surface': must be one "
+                       r"of frame, elastic"):
+        with_changes(load_params(), links__contact_gaps="surface")
+    assert with_changes(load_params(), links__contact_gaps="elastic").links.contact_gaps == \
+        "elastic"
+    old = {"links": {"model": "rigid"}}
+    assert with_postproc_tables(old)["links"]["contact_gaps"] == "frame"

@@ -207,6 +207,9 @@ class Link:
 
 LINK_MODELS = ("rigid", "ffrf")
 BASES = ("free-free", "free-free+attachment")
+# where a flexible link's contact gaps are measured: on its floating frame, or following each
+# contact node set's elastic motion (docs/flexible.md)
+CONTACT_GAPS = ("frame", "elastic")
 
 
 MAX_FREE_MODES = 80  # free-free modes a flexible link's basis may take
@@ -229,9 +232,12 @@ class Links:
     interface_nodes: int
     mesh: str
     spectral_radius: float  # generalized-alpha's, in place of simulation's with flexible links
+    contact_gaps: str = "frame"  # CONTACT_GAPS
 
     def __post_init__(self) -> None:
         _in_range("links.spectral_radius", self.spectral_radius, 0.0, 1.0)
+        _require(self.contact_gaps in CONTACT_GAPS, f"links.contact_gaps = "
+                 f"{self.contact_gaps!r}: must be one of {', '.join(CONTACT_GAPS)}")
         _require(self.model in LINK_MODELS, f"links.model = {self.model!r}: must be one of "
                  f"{', '.join(LINK_MODELS)}")
         _require(self.basis in BASES, f"links.basis = {self.basis!r}: must be one of "
@@ -731,7 +737,7 @@ POSTPROC_TABLES = ("fatigue",)  # tables read by the post-processor only, not by
 # lagged one
 LATER_TABLES = ("case", "tensioner", *POSTPROC_TABLES)
 LATER_KEYS = {("simulation", "contact_backend"): "numpy",
-              ("simulation", "contact_coupling"): "lagged"}
+              ("simulation", "contact_coupling"): "lagged", ("links", "contact_gaps"): "frame"}
 
 
 def with_postproc_tables(data: dict[str, Any]) -> dict[str, Any]:

@@ -54,3 +54,58 @@ def test_lagged_force_predictor_stability(omega_h):
     undamped oscillation never grows up to omega h = 1.35; with x + h v only it grows."""
     assert _lagged_oscillator(omega_h, second_order=True) <= 1.0 + 1e-6
     assert _lagged_oscillator(omega_h, second_order=False) > 1.05
+
+
+def test_elastic_gaps_are_the_contact_of_the_moved_contact_sets():
+    """``links.contact_gaps = "elastic"``: a flexible link's contact forces of each kind
+    equal, to first order in its elastic motion, those of its floating frame moved and turned
+    as that kind's node set moves (S q, ``FlexibleLinkModel.contact_S``) and re-evaluated in
+    full: within 1 % of the change the elastic motion makes, at two sizes of it (measured
+    0.36 %, the forward-difference Jacobian's own error); and the wheels' reactions balance
+    the change (momentum)."""
+    import numpy as np
+
+    from tests.model.contact.test_kernel import everything_at_once
+    from trackchain.model.contact.states import BodyStates
+    from trackchain.model.coupling import Runner
+    from trackchain.params import with_changes
+
+    p = with_changes(P, links__model="ffrf", links__flexible="all",
+                     links__contact_gaps="elastic", simulation__record_links="",
+                     links__basis="free-free")
+    r = Runner(p, backend="numba")
+    s = r.body_states()
+    links, wheels = everything_at_once(np.random.default_rng(5), s.take(r.rows_links),
+                                       s.take(r.rows_wheels), r.contact)
+    dt = p.simulation.dt
+    base = r.contact.evaluate(links, wheels, dt)
+    S = r.veh.flex.contact_S  # (k, 6, m)
+    rng = np.random.default_rng(6)
+    q0 = rng.normal(size=r.modal.shape) * 2e-6  # elastic displacements of a few microns
+    errors = []
+    for scale in (1.0, 0.5):
+        r.modal, r.modal_t, r.modal_tt = scale * q0, 0 * q0, 0 * q0
+        got = r._elastic_gaps(links, wheels, base, dt)  # at rest: q predicted = q
+        err = 0.0
+        for k in range(S.shape[0]):
+            sq = np.einsum("am,nm->na", S[k], scale * q0)  # body frame (n, 6)
+            R = links.R + np.einsum("nij,nj->ni", links.A, sq[:, :3])
+            th = np.einsum("nij,nj->ni", links.A, sq[:, 3:])  # global small rotation
+            A = np.empty_like(links.A)
+            for i in range(len(A)):
+                w = th[i]
+                W = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+                A[i] = (np.eye(3) + W + W @ W / 2) @ links.A[i]
+            full = r.contact.evaluate(BodyStates(R, A, links.v, links.w), wheels, dt)
+            ref, lin = full.per_kind[k], got.per_kind[k]
+            change = np.abs(ref - base.per_kind[k]).max()  # the elastic motion's effect
+            if change > 1e-6 * np.abs(base.per_kind[k]).max():
+                err = max(err, np.abs(lin - ref).max() / change)
+        errors.append(err)
+        # momentum: the wheels take what the links' forces changed by
+        d_links = got.link_force.sum(0) - base.link_force.sum(0)
+        d_wheels = got.wheel_force.sum(0) - base.wheel_force.sum(0)
+        ground = got.per_kind[4].sum(0) - base.per_kind[4].sum(0)
+        np.testing.assert_allclose(d_wheels, -(d_links - ground), atol=1e-6 * np.abs(
+            base.link_force).max())
+    assert max(errors) < 0.01

@@ -461,3 +461,28 @@ def test_newton_euler_of_a_swinging_flexible_link(basis):
     assert res_F < 1e-8, res_F
     assert res_M < 1e-8, res_M
     assert res_M_rigid > 100 * res_M, (res_M, res_M_rigid)
+
+
+def test_elastic_gaps_are_work_conjugate_to_the_contact_modal_forces():
+    """``contact_S``: moving each contact set by S dq does, against any wrench of that kind,
+    the virtual work Q . dq of the wrench's modal force (contact_modal_forces), so the elastic
+    gaps' coupling is conservative; its translation is the set's mean displacement carried
+    to the centre of mass by the set's rotation about its centroid."""
+    from trackchain.model.flexible import contact_modal_forces
+
+    m = _model()
+    rng = np.random.default_rng(3)
+    S = m.contact_S  # (k, 6, n)
+    nk, n = S.shape[0], S.shape[2]
+    A = np.eye(3)[None]
+    for k in range(nk):
+        F, M = np.zeros((nk, 1, 3)), np.zeros((nk, 1, 3))
+        F[k, 0], M[k, 0] = rng.normal(size=3) * 1e3, rng.normal(size=3) * 1e2
+        Q = contact_modal_forces(m, A, F, M)[0]  # (n,), body = global frame here
+        dq = rng.normal(size=n)
+        work = F[k, 0] @ (S[k, :3] @ dq) + M[k, 0] @ (S[k, 3:] @ dq)
+        assert work == pytest.approx(Q @ dq, rel=1e-10, abs=1e-9 * np.abs(Q).max())
+    # the translation part is the set's mean nodal displacement when the rotation is zero
+    u = m.contact_TF.swapaxes(1, 2)
+    np.testing.assert_allclose(S[:, :3] - np.cross(m.contact_centroid[:, :, None],
+                                                   S[:, 3:], axisa=1, axisb=1, axisc=1), u)

@@ -96,6 +96,10 @@ class Runner:
                                          len(self.flex_links), n_modes)
         self.modal_loads = [self.veh.modal_loads[b] for b in self.flex_links]
         self.modal = np.zeros(self.modal_index.shape)  # modal coordinates at the last read
+        self.modal_t = np.zeros(self.modal_index.shape)  # and their first two derivatives
+        self.modal_tt = np.zeros(self.modal_index.shape)
+        # gaps that follow the contact node sets' elastic motion (links.contact_gaps)
+        self.elastic_gaps = bool(flex) and params.links.contact_gaps == "elastic"
         self.modal_force = np.zeros(self.modal_index.shape)  # contact modal forces applied
         self._modal_loaded = np.ones(len(self.flex_links), bool)  # last set to non-zero
         # the tensioner's travel stops (a lagged load like the contact's): the idlers' rows
@@ -126,10 +130,11 @@ class Runner:
         sd, cur = self.mbs.systemData, exu.ConfigurationType.Current
         q_all = sd.GetODE2Coordinates(cur)
         q = q_all[self.coord] + self.q_ref
-        qt, qtt = sd.GetODE2Coordinates_t(cur)[self.coord], sd.GetODE2Coordinates_tt(cur)[
-            self.coord]
+        qt_all, qtt_all = sd.GetODE2Coordinates_t(cur), sd.GetODE2Coordinates_tt(cur)
+        qt, qtt = qt_all[self.coord], qtt_all[self.coord]
         if len(self.rows_flex):
             self.modal = q_all[self.modal_index]
+            self.modal_t, self.modal_tt = qt_all[self.modal_index], qtt_all[self.modal_index]
             self._origin_to_com(q, qt, qtt)
         return q, qt, qtt
 
@@ -172,6 +177,8 @@ class Runner:
         t0 = time.perf_counter()
         links, wheels = s.take(self.rows_links), s.take(self.rows_wheels)
         cf = self.contact.evaluate(links, wheels, dt)
+        if self.elastic_gaps:
+            cf = self._elastic_gaps(links, wheels, cf, dt)
         if self.implicit:
             self._linearise(links, wheels, cf, dt, coords)
         else:
@@ -209,6 +216,36 @@ class Runner:
         self.timing["loads"] += time.perf_counter() - t1
         self.applied = cf
         return cf
+
+    def _elastic_gaps(self, links: BodyStates, wheels: BodyStates, cf: ContactForces,
+                      dt: float) -> ContactForces:
+        """The contact forces ``cf`` (of the links' floating frames, predicted to the step's
+        end) with the flexible links' contact gaps following each contact node set's elastic
+        motion, to first order: every kind's force and moment change by its Jacobian
+        (``ContactModel.jacobians``) times the set's rigid motion S q (position and velocity,
+        ``FlexibleLinkModel.contact_S``; q predicted to the step's end as the positions
+        are); the wheels take the reactions of the change."""
+        from trackchain.model.contact.jacobian import wheel_of_contact, wheel_reactions
+
+        c = self.cols_flex
+        jac = self.contact.jacobians(links, wheels, dt, cf).per_kind[:, c]  # (k, nf, 6, 12)
+        S = self.veh.flex.contact_S  # (k, 6, m)
+        q = predict_positions(self.modal, self.modal_t, self.modal_tt, dt)
+        s_q = np.einsum("kam,nm->kna", S, q)  # body frame, (k, nf, 6)
+        s_v = np.einsum("kam,nm->kna", S, self.modal_t)
+        A = links.A[c][None]  # (1, nf, 3, 3)
+        change = np.concatenate([np.einsum("knij,knj->kni", A, s[..., sl]) for s in (s_q, s_v)
+                                 for sl in (slice(0, 3), slice(3, 6))], axis=-1)
+        dW = np.einsum("knij,knj->kni", jac, change)
+        per_kind, moments = cf.per_kind.copy(), cf.moments.copy()
+        per_kind[:, c] += dW[..., :3]
+        moments[:, c] += dW[..., 3:]
+        out = dataclasses.replace(cf, per_kind=per_kind, moments=moments,
+                                  link_force=per_kind.sum(0), link_torque=moments.sum(0))
+        wheel_of = wheel_of_contact(cf, wheels.R, self.contact.wheel_kind, self.contact.n)
+        f_w, m_w = wheel_reactions(cf, out, wheel_of, np.zeros_like(cf.link_R), wheels.R)
+        return dataclasses.replace(out, wheel_force=cf.wheel_force + f_w,
+                                   wheel_torque=cf.wheel_torque + m_w)
 
     def _linearise(self, links: BodyStates, wheels: BodyStates, cf: ContactForces, dt: float,
                    coords: tuple) -> None:

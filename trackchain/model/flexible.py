@@ -55,6 +55,20 @@ class FlexibleLinkModel:
     stress_named: np.ndarray
 
     @property
+    def contact_S(self) -> np.ndarray:
+        """S (kinds, 6, m): per unit reduced coordinate, each kind's node set moved as a rigid
+        body, given as a motion of the centre of mass in the body frame (translation m,
+        rotation rad): the set's mean displacement u = T_F^T q and least-squares rotation
+        theta = T_M^T q about its centroid C carry the centre of mass by u + C x theta. Work
+        conjugate to the modal force Q = T_F F + T_M M_C of that kind's wrench, so contact
+        gaps that follow S q make the contact's coupling with the elastic coordinates
+        conservative (``links.contact_gaps = "elastic"``)."""
+        th = np.swapaxes(self.contact_TM, 1, 2)  # (kinds, 3, m)
+        u = np.swapaxes(self.contact_TF, 1, 2)
+        pos = u + np.cross(self.contact_centroid[:, :, None], th, axisa=1, axisb=1, axisc=1)
+        return np.concatenate([pos, th], axis=1)
+
+    @property
     def center_of_mass(self) -> np.ndarray:
         """Centre of mass (3,) m in the link frame (from the rigid node)."""
         return self.fe.props.center_of_mass
