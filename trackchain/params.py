@@ -232,7 +232,7 @@ class Links:
     interface_nodes: int
     mesh: str
     spectral_radius: float  # generalized-alpha's, in place of simulation's with flexible links
-    contact_gaps: str = "frame"  # CONTACT_GAPS
+    contact_gaps: str  # CONTACT_GAPS: "frame" or "elastic"
 
     def __post_init__(self) -> None:
         _in_range("links.spectral_radius", self.spectral_radius, 0.0, 1.0)
