@@ -103,19 +103,14 @@ def integrator_study(rec, link: int = 50, substeps=SUBSTEPS, rhos=RHOS, n_modes:
     JSON-ready summary."""
     from trackchain.fe_link.link import build_link
     from trackchain.postproc import link_stress as ls
-    from trackchain.postproc.equilibrium import link_reactions
     from trackchain.postproc.modal_response import duhamel_recursive
-    from trackchain.postproc.pipeline import element_picks, link_loads, require_every_step
-    from trackchain.postproc.stress_routes import _measures
+    from trackchain.postproc.pipeline import element_picks, require_every_step
+    from trackchain.postproc.stress_routes import every_step_components, named_measures
 
     log = log or (lambda *_: None)
     require_every_step(rec, link, "the integrator study")
-    src = rec.every_step
     fe = build_link(rec.params.link, "paper")
-    loads = link_loads(src, link_reactions(src), src.link_index(link),
-                       fe.props.center_of_mass, rec.params.link.geometry.pitch)
-    c = ls.load_components(loads)
-    dt = float(src.time[1] - src.time[0])
+    c, dt, _ = every_step_components(rec, link, fe)  # each step's load held, as run
     model = ls.stress_model(fe, n_modes)
     w, z = model.omega, model.zeta
     Q = c @ model.W.T
@@ -124,7 +119,7 @@ def integrator_study(rec, link: int = 50, substeps=SUBSTEPS, rhos=RHOS, n_modes:
     sm = model.stress_modes[:, list(picks.values())]
 
     def peaks(P):
-        return _measures(np.einsum("tk,kpc->tpc", P, sm), names).max(0), np.abs(P).max(0)
+        return named_measures(np.einsum("tk,kpc->tpc", P, sm), names).max(0), np.abs(P).max(0)
 
     P0 = Q[0] / w**2
     exact, _ = duhamel_recursive(dt, Q, w, z, P0=P0, Pd0=np.zeros_like(w), load="held")

@@ -27,28 +27,20 @@ import numpy as np
 from trackchain.fe_link.link import build_link
 from trackchain.fe_link.quasi_static import LOAD_SETS, static_basis
 from trackchain.fe_link.reduced import reduced_basis
-from trackchain.fe_link.stress import paper_measure, stress_modes
+from trackchain.fe_link.stress import stress_modes
 from trackchain.io.schema import RunRecord
 from trackchain.postproc import link_stress as ls
 from trackchain.postproc.compare import coupled_stresses
-from trackchain.postproc.equilibrium import link_reactions
 from trackchain.postproc.modal_response import duhamel_recursive
 from trackchain.postproc.pipeline import (
     element_picks,
-    link_loads,
-    load_kind,
     require_every_step,
 )
-from trackchain.postproc.stress_routes import Study
+from trackchain.postproc.stress_routes import Study, every_step_components, named_measures
 
 REFERENCE_MODES = 400  # with the static rest: within 0.5 % of every mode at the named elements
 REF, COUPLED = "full-FE reference", "coupled (ffrf run)"  # as in stress_routes' figure
 INTERFACE_SETS = {**LOAD_SETS, "rear": "rear_interface", "front": "front_interface"}
-
-
-def _measures(s: np.ndarray, names) -> np.ndarray:
-    """The paper's measure (n_t, P) Pa of the named elements' stresses s (n_t, P, 6)."""
-    return np.stack([paper_measure(k)(s[:, j]) for j, k in enumerate(names)], 1)
 
 
 def _pct(a: np.ndarray, b: np.ndarray, names) -> dict:
@@ -73,11 +65,8 @@ def coupled_routes(rec: RunRecord, link: int = 50, reference_modes: int = REFERE
     links = rec.params.links
     fe = build_link(rec.params.link, links.mesh)
     rb = reduced_basis(fe, links.basis, links.free_modes, links.interface_nodes)
-    li = src.link_index(link)
-    loads = link_loads(src, link_reactions(src), li, fe.props.center_of_mass,
-                       rec.params.link.geometry.pitch)
-    c = ls.load_components(loads)[:n_t]
-    dt, load = float(src.time[1] - src.time[0]), load_kind(src)
+    c, dt, load = every_step_components(rec, link, fe)
+    c = c[:n_t]
     picks = element_picks(fe)
     names = tuple(picks)
     el = list(picks.values())
@@ -86,12 +75,12 @@ def coupled_routes(rec: RunRecord, link: int = 50, reference_modes: int = REFERE
     log(f"reference: {reference_modes} modes and the static rest, {n_t} steps")
     model = ls.stress_model(fe, reference_modes)
     P, _ = ls.modal_response(model, c, dt, load)
-    hist[REF] = _measures(ls.route_stress(model, "corrected", c, dt, load,
+    hist[REF] = named_measures(ls.route_stress(model, "corrected", c, dt, load,
                                                   P=P).at(el), names)
     half = reference_modes // 2  # the reference's own convergence: half the modes
-    ref_half = _measures(ls.route_stress(model, "corrected", c, dt, load, half,
+    ref_half = named_measures(ls.route_stress(model, "corrected", c, dt, load, half,
                                          P[:, :half]).at(el), names).max(0)
-    paper = _measures(ls.route_stress(model, "modal", c, dt, load, 10, P[:, :10]).at(el),
+    paper = named_measures(ls.route_stress(model, "modal", c, dt, load, 10, P[:, :10]).at(el),
                       names)
     del P
 
@@ -101,7 +90,7 @@ def coupled_routes(rec: RunRecord, link: int = 50, reference_modes: int = REFERE
     fe_i = dataclasses.replace(fe, mesh=dataclasses.replace(fe.mesh, node_sets=sets))
     basis_i = static_basis(fe_i, INTERFACE_SETS)
     model_i = ls.with_basis(model, basis_i)
-    hist["reference, interface loads"] = _measures(ls.route_stress(
+    hist["reference, interface loads"] = named_measures(ls.route_stress(
         model_i, "corrected", c, dt, load).at(el), names)
     del model, model_i
 
@@ -109,9 +98,9 @@ def coupled_routes(rec: RunRecord, link: int = 50, reference_modes: int = REFERE
     W = rb.Phi.T @ basis_i.loads  # (m, J)
     Pb, _ = duhamel_recursive(dt, c @ W.T, rb.omega, rb.zeta, load=load)
     sm = stress_modes(fe.mesh.nodes, fe.mesh.hexes, fe.D, rb.Phi)[:, el]  # (m, P, 6)
-    hist["basis, exact"] = _measures(np.einsum("tm,mpc->tpc", Pb, sm), names)
-    hist[COUPLED] = _measures(coupled_stresses(rec, link)[:n_t], names)
-    free = _measures(coupled_stresses(rec, link, free_only=True)[:n_t], names)
+    hist["basis, exact"] = named_measures(np.einsum("tm,mpc->tpc", Pb, sm), names)
+    hist[COUPLED] = named_measures(coupled_stresses(rec, link)[:n_t], names)
+    free = named_measures(coupled_stresses(rec, link, free_only=True)[:n_t], names)
 
     peak = {k: v.max(0) for k, v in hist.items()}
     ref = peak[REF]

@@ -48,14 +48,24 @@ class Study:
     histories: dict
 
 
-def _measures(s: np.ndarray, names) -> np.ndarray:
+def named_measures(s: np.ndarray, names) -> np.ndarray:
     """The paper's measure (n_t, P) Pa of the named elements' stresses s (n_t, P, 6)."""
     return np.stack([paper_measure(k)(s[:, j]) for j, k in enumerate(names)], 1)
 
 
 def _named(h: ls.StressHistory, picks: dict) -> np.ndarray:
     """The paper's measure of the named elements, (n_t, P) Pa."""
-    return _measures(h.at(list(picks.values())), picks)
+    return named_measures(h.at(list(picks.values())), picks)
+
+
+def every_step_components(rec: RunRecord, link: int, fe) -> tuple[np.ndarray, float, str]:
+    """The generalized load components c (n_t, J) of ``link`` from ``rec``'s every-step
+    records (its loads on the node sets of FE link ``fe``), the step dt (s) and how the
+    load varies between the records (``load_kind``)."""
+    src = rec.every_step
+    loads = link_loads(src, link_reactions(src), src.link_index(link),
+                       fe.props.center_of_mass, rec.params.link.geometry.pitch)
+    return ls.load_components(loads), float(src.time[1] - src.time[0]), load_kind(src)
 
 
 def _against(peaks_named: np.ndarray, peaks_all: np.ndarray, ref_named: np.ndarray,
@@ -84,11 +94,7 @@ def stress_routes(rec: RunRecord, link: int = 50, counts=COUNTS,
     t0 = time.perf_counter()
     src = rec.every_step
     fe = build_link(rec.params.link, mesh)
-    li = src.link_index(link)
-    loads = link_loads(src, link_reactions(src), li, fe.props.center_of_mass,
-                       rec.params.link.geometry.pitch)
-    c = ls.load_components(loads)
-    dt, load = float(src.time[1] - src.time[0]), load_kind(src)
+    c, dt, load = every_step_components(rec, link, fe)
     picks = element_picks(fe)
     names = tuple(picks)
     if reference_modes is None:
@@ -179,7 +185,7 @@ def stress_routes(rec: RunRecord, link: int = 50, counts=COUNTS,
         from trackchain.postproc.compare import coupled_stresses
 
         cp = coupled_stresses(rec, link)
-        cp_named = _measures(cp, picks)
+        cp_named = named_measures(cp, picks)
         hist["coupled (ffrf run)"] = cp_named
         s["coupled"] = {"basis": rec.params.links.basis,
                         "spectral_radius": rec.params.links.spectral_radius,
