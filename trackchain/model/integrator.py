@@ -29,6 +29,9 @@ def modal_response(omega: np.ndarray, zeta: np.ndarray, Q: np.ndarray, dt: float
     import exudyn as exu
     import exudyn.itemInterface as ei
 
+    from trackchain.model.solver import simulation_settings, solve
+    from trackchain.params import load_params, with_changes
+
     omega, zeta = np.asarray(omega, float), np.asarray(zeta, float)
     Q = np.asarray(Q, float)
     n_t, m = Q.shape
@@ -73,18 +76,10 @@ def modal_response(omega: np.ndarray, zeta: np.ndarray, Q: np.ndarray, dt: float
 
     mbs.SetPreStepUserFunction(pre_step)
     mbs.SetPostStepUserFunction(post_step)
-    ss = exu.SimulationSettings()
-    ti = ss.timeIntegration
-    ti.numberOfSteps, ti.endTime = steps, steps * h
-    ti.generalizedAlpha.spectralRadius = rho
-    ti.newton.useModifiedNewton = True
-    ti.adaptiveStep = False
-    ti.verboseMode = 0
-    ss.solution.file.write = False
-    ss.show.computationTime = False
-    mbs.SolveDynamic(ss, solverType=exu.DynamicSolverType.GeneralizedAlpha)
-    if state["done"] != steps:
-        raise RuntimeError(f"Exudyn stopped after {state['done']} of {steps} steps")
+    sim = with_changes(load_params().simulation, spectral_radius=float(rho))
+    ok, message = solve(mbs, simulation_settings(sim, h, steps), lambda: state["done"] * h)
+    if not ok or state["done"] != steps:
+        raise RuntimeError(f"Exudyn stopped after {state['done']} of {steps} steps: {message}")
     return out
 
 
