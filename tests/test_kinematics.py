@@ -70,3 +70,18 @@ def test_g_global_is_a_g_bar_and_gives_omega_global():
     np.testing.assert_allclose((G @ e[:, :, None])[..., 0], 0, atol=1e-14)
     np.testing.assert_allclose((G @ ep_t[:, :, None])[..., 0], omega_global(ep, ep_t),
                                rtol=1e-13, atol=1e-13)
+
+
+def test_rotation_from_vector_is_rodrigues():
+    """Reference: Rodrigues' formula A = I + sin(a) K + (1 - cos(a)) K^2 (K the unit axis'
+    cross-product matrix), for angles from 0 to 3 rad; the zero vector gives I."""
+    from trackchain.kinematics import rotation_from_vector, skew
+
+    rng = np.random.default_rng(7)
+    axes = rng.normal(size=(20, 3))
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    angles = np.linspace(0.0, 3.0, 20)
+    K = skew(axes)
+    ref = (np.eye(3) + np.sin(angles)[:, None, None] * K
+           + (1 - np.cos(angles))[:, None, None] * K @ K)
+    np.testing.assert_allclose(rotation_from_vector(axes * angles[:, None]), ref, atol=1e-14)

@@ -22,6 +22,14 @@ def rotation_from_ep(ep: np.ndarray) -> np.ndarray:
     return np.stack([np.stack(r, -1) for r in rows], -2)
 
 
+def rotation_from_vector(theta: np.ndarray) -> np.ndarray:
+    """Rotation matrices (n, 3, 3) of rotation vectors theta (n, 3) rad (axis times angle),
+    through the Euler parameters [cos(|theta|/2), sin(|theta|/2) theta/|theta|]."""
+    angle = np.linalg.norm(theta, axis=-1, keepdims=True)
+    half = 0.5 * np.sinc(angle / (2 * np.pi))  # sin(|theta|/2) / |theta|, 1/2 at 0
+    return rotation_from_ep(np.concatenate([np.cos(angle / 2), half * theta], axis=-1))
+
+
 def G_bar(ep: np.ndarray) -> np.ndarray:
     """G-bar (..., 3, 4): body angular velocity = G-bar theta_dot."""
     e0, e1, e2, e3 = np.moveaxis(ep, -1, 0)

@@ -57,12 +57,13 @@ def test_lagged_force_predictor_stability(omega_h):
 
 
 def test_elastic_gaps_are_the_contact_of_the_moved_contact_sets():
-    """``links.contact_gaps = "elastic"``: a flexible link's contact forces of each kind
-    equal, to first order in its elastic motion, those of its floating frame moved and turned
-    as that kind's node set moves (S q, ``FlexibleLinkModel.contact_S``) and re-evaluated in
-    full: within 1 % of the change the elastic motion makes, at two sizes of it (measured
-    0.36 %, the forward-difference Jacobian's own error); and the wheels' reactions balance
-    the change (momentum)."""
+    """``links.contact_gaps = "elastic"``: a flexible link's contact forces and moments of
+    each kind are those of its floating frame moved, turned and set moving as that kind's
+    node set does (S q predicted to the step's end, S q_t: ``FlexibleLinkModel.contact_S``),
+    re-evaluated in full, the moment about the frame's centre of mass: against the same
+    construction done link by link here (a second-order rotation, the moment moved by
+    hand), to 1e-9 of each kind's largest force; and the wheels' reactions balance the
+    change (momentum)."""
     import numpy as np
 
     from tests.model.contact.test_kernel import everything_at_once
@@ -82,30 +83,33 @@ def test_elastic_gaps_are_the_contact_of_the_moved_contact_sets():
     S = r.veh.flex.contact_S  # (k, 6, m)
     rng = np.random.default_rng(6)
     q0 = rng.normal(size=r.modal.shape) * 2e-6  # elastic displacements of a few microns
-    errors = []
-    for scale in (1.0, 0.5):
-        r.modal, r.modal_t, r.modal_tt = scale * q0, 0 * q0, 0 * q0
-        got = r._elastic_gaps(links, wheels, base, dt)  # at rest: q predicted = q
-        err = 0.0
-        for k in range(S.shape[0]):
-            sq = np.einsum("am,nm->na", S[k], scale * q0)  # body frame (n, 6)
-            R = links.R + np.einsum("nij,nj->ni", links.A, sq[:, :3])
-            th = np.einsum("nij,nj->ni", links.A, sq[:, 3:])  # global small rotation
-            A = np.empty_like(links.A)
-            for i in range(len(A)):
-                w = th[i]
-                W = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
-                A[i] = (np.eye(3) + W + W @ W / 2) @ links.A[i]
-            full = r.contact.evaluate(BodyStates(R, A, links.v, links.w), wheels, dt)
-            ref, lin = full.per_kind[k], got.per_kind[k]
-            change = np.abs(ref - base.per_kind[k]).max()  # the elastic motion's effect
-            if change > 1e-6 * np.abs(base.per_kind[k]).max():
-                err = max(err, np.abs(lin - ref).max() / change)
-        errors.append(err)
-        # momentum: the wheels take what the links' forces changed by
-        d_links = got.link_force.sum(0) - base.link_force.sum(0)
-        d_wheels = got.wheel_force.sum(0) - base.wheel_force.sum(0)
-        ground = got.per_kind[4].sum(0) - base.per_kind[4].sum(0)
-        np.testing.assert_allclose(d_wheels, -(d_links - ground), atol=1e-6 * np.abs(
-            base.link_force).max())
-    assert max(errors) < 0.01
+    qt0 = rng.normal(size=r.modal.shape) * 2e-3  # and their velocities, mm/s
+    r.modal, r.modal_t, r.modal_tt = q0, qt0, 0 * q0
+    got = r._elastic_gaps(links, wheels, base, dt)
+    changed = 0
+    for k in range(S.shape[0]):
+        sq = np.einsum("am,nm->na", S[k], q0 + dt * qt0)  # body frame (n, 6)
+        sv = np.einsum("am,nm->na", S[k], qt0)
+        dR = np.einsum("nij,nj->ni", links.A, sq[:, :3])
+        th = np.einsum("nij,nj->ni", links.A, sq[:, 3:])  # global small rotation
+        A = np.empty_like(links.A)
+        for i in range(len(A)):
+            w = th[i]
+            W = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+            A[i] = (np.eye(3) + W + W @ W / 2) @ links.A[i]
+        full = r.contact.evaluate(BodyStates(links.R + dR, A,
+                                             links.v + np.einsum("nij,nj->ni", links.A, sv[:, :3]),
+                                             links.w + np.einsum("nij,nj->ni", links.A, sv[:, 3:])),
+                                  wheels, dt)
+        scale = np.abs(base.per_kind[k]).max()
+        np.testing.assert_allclose(got.per_kind[k], full.per_kind[k], atol=1e-9 * scale)
+        np.testing.assert_allclose(got.moments[k], full.moments[k] + np.cross(dR, full.per_kind[k]),
+                                   atol=1e-9 * scale)
+        changed += np.abs(full.per_kind[k] - base.per_kind[k]).max() > 1e-6 * scale
+    assert changed >= 3  # the elastic motion changes most kinds' forces (not a vacuous check)
+    # momentum: the wheels take what the links' forces changed by
+    d_links = got.link_force.sum(0) - base.link_force.sum(0)
+    d_wheels = got.wheel_force.sum(0) - base.wheel_force.sum(0)
+    ground = got.per_kind[4].sum(0) - base.per_kind[4].sum(0)
+    np.testing.assert_allclose(d_wheels, -(d_links - ground), atol=1e-6 * np.abs(
+        base.link_force).max())

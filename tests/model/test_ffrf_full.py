@@ -85,3 +85,26 @@ def test_a_standing_vehicle_with_flexible_links_comes_to_rest():
         return np.sqrt((q[sel] ** 2).mean(0)).max()
 
     assert rms(0.3, 0.4) < 2 * rms(0.0, 0.1)
+
+
+def test_coupled_link_50_at_the_fine_step_is_within_10pct_of_its_own_reference(tmp_path):
+    """Issue 19's coupled route (docs/flexible.md, "Coupled runs against the reference of
+    their own loads"): links 45-55 flexible with 40 free-free modes and the attachment
+    vectors, elastic contact gaps, a fortieth of the vehicle's step, t <= 0.45 s (link 50's
+    first peak group at 0.39-0.41 s inside; about 50 min on 2 cores). Reference: the full-FE response (400 modes and the static rest) to the same
+    run's every-step loads of link 50. The coupled peaks of the three named elements are
+    within 10 % of it, the reference is converged in its mode count (half the modes within
+    1 %) and the ten modes' free part within 3 % of their exact response (no numerical
+    damping of the modes)."""
+    from trackchain.io.results import write_results
+    from trackchain.postproc.coupled_stress import coupled_routes
+
+    p = with_changes(P, links__model="ffrf", links__flexible="45-55", links__free_modes=40,
+                     links__contact_gaps="elastic", simulation__record_links="49-51")
+    res = run(p, t_end=0.45, dt=6.25e-6, progress=False)
+    assert res.completed, res.message
+    write_results(tmp_path / "results.h5", res.record)
+    s = coupled_routes(read_results(tmp_path / "results.h5"), 50).summary
+    assert all(abs(e) < 10 for e in s["coupled_vs_reference_pct"].values())
+    assert all(abs(e) < 1 for e in s["reference_half_modes_pct"].values())
+    assert all(abs(e) < 3 for e in s["free_part_vs_ten_modes_exact_pct"].values())

@@ -298,6 +298,9 @@ def test_coupled_stress_small(tmp_path, capsys):
     assert set(s["peak_Pa"]) == {"full-FE reference", "reference, interface loads",
                                  "basis, exact", "coupled (ffrf run)"}
     assert s["basis_vectors"] == 22 and s["steps"] == 81
+    # ten free-free modes: the first ten are the whole free-free part
+    assert s["free_part_vs_free_modes_exact_pct"] == pytest.approx(
+        s["free_part_vs_ten_modes_exact_pct"], abs=1e-9)
     far = s["interface_vs_bore_loads_pct"]
     near = abs(far.pop("element_865_pin_region"))
     assert near > 1.0 and all(abs(v) < near for v in far.values())

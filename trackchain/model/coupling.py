@@ -16,7 +16,12 @@ import time
 
 import numpy as np
 
-from trackchain.kinematics import omega_body, omega_global, rotation_from_ep
+from trackchain.kinematics import (
+    omega_body,
+    omega_global,
+    rotation_from_ep,
+    rotation_from_vector,
+)
 from trackchain.model.assembly import Vehicle, build_vehicle
 from trackchain.model.contact.forces import ContactModel
 from trackchain.model.contact.jacobian import Linearisation, linearise, settle
@@ -221,25 +226,35 @@ class Runner:
                       dt: float) -> ContactForces:
         """The contact forces ``cf`` (of the links' floating frames, predicted to the step's
         end) with the flexible links' contact gaps following each contact node set's elastic
-        motion, to first order: every kind's force and moment change by its Jacobian
-        (``ContactModel.jacobians``) times the set's rigid motion S q (position and velocity,
-        ``FlexibleLinkModel.contact_S``; q predicted to the step's end as the positions
-        are); the wheels take the reactions of the change."""
+        motion: every kind's force and moment are those of the contact law evaluated with the
+        flexible links' frames moved, turned and set moving as that kind's node set is (its
+        rigid motion S q, S q_t: ``FlexibleLinkModel.contact_S``; q predicted to the step's
+        end as the positions are), the moment taken about the frame's centre of mass; the
+        wheels take the reactions of the change. Evaluated, not linearised: a first-order
+        change in the sets' elastic velocities (m/s where the ground set rings) carried the
+        contact damping through the law's clip at zero normal force (adhesive forces of MN
+        in single steps, a run of 2026-12-20), and without the velocities (the sets'
+        contact damping) the fine-step coupling grew unstable (docs/flexible.md)."""
         from trackchain.model.contact.jacobian import wheel_of_contact, wheel_reactions
 
         c = self.cols_flex
-        jac = self.contact.jacobians(links, wheels, dt, cf).per_kind[:, c]  # (k, nf, 6, 12)
         S = self.veh.flex.contact_S  # (k, 6, m)
         q = predict_positions(self.modal, self.modal_t, self.modal_tt, dt)
         s_q = np.einsum("kam,nm->kna", S, q)  # body frame, (k, nf, 6)
         s_v = np.einsum("kam,nm->kna", S, self.modal_t)
-        A = links.A[c][None]  # (1, nf, 3, 3)
-        change = np.concatenate([np.einsum("knij,knj->kni", A, s[..., sl]) for s in (s_q, s_v)
-                                 for sl in (slice(0, 3), slice(3, 6))], axis=-1)
-        dW = np.einsum("knij,knj->kni", jac, change)
+        A = links.A[c]  # (nf, 3, 3)
         per_kind, moments = cf.per_kind.copy(), cf.moments.copy()
-        per_kind[:, c] += dW[..., :3]
-        moments[:, c] += dW[..., 3:]
+        for k in range(S.shape[0]):
+            dR, th, dv, dw = (np.einsum("nij,nj->ni", A, s[k, :, sl]) for s in (s_q, s_v)
+                              for sl in (slice(0, 3), slice(3, 6)))
+            moved = BodyStates(links.R.copy(), links.A.copy(), links.v.copy(), links.w.copy())
+            moved.R[c] += dR
+            moved.A[c] = rotation_from_vector(th) @ A
+            moved.v[c] += dv
+            moved.w[c] += dw
+            f = self.contact.evaluate(moved, wheels, dt)
+            per_kind[k, c] = f.per_kind[k, c]
+            moments[k, c] = f.moments[k, c] + _cross(dR, f.per_kind[k, c])  # about the frame's
         out = dataclasses.replace(cf, per_kind=per_kind, moments=moments,
                                   link_force=per_kind.sum(0), link_torque=moments.sum(0))
         wheel_of = wheel_of_contact(cf, wheels.R, self.contact.wheel_kind, self.contact.n)

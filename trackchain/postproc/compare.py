@@ -35,14 +35,17 @@ def _pct(a: np.ndarray, b: np.ndarray) -> dict:
             "rms_diff_pct": 100.0 * float(np.sqrt(np.mean(diff**2))) / ref if n else 0.0}
 
 
-def coupled_stresses(rec: RunRecord, link: int, free_only: bool = False) -> np.ndarray:
+def coupled_stresses(rec: RunRecord, link: int, free_only: bool = False,
+                     n_free: int | None = None) -> np.ndarray:
     """Named-element stresses (s, P, 6) Pa of ``link`` in an ffrf run, every step: from the
-    whole basis, or with ``free_only`` from the projection on the free-free modes."""
+    whole basis, or with ``free_only`` from the projection on the free-free modes (the
+    first ``n_free`` of them, default all)."""
     fx = rec.flexible
     i = fx.link_number.tolist().index(link)
     if free_only:
-        n = fx.free_projection.shape[0]
-        return np.einsum("tf,fpc->tpc", fx.free_modal_coordinates[:, i],
+        n = fx.free_projection.shape[0] if n_free is None else min(n_free,
+                                                                   fx.free_projection.shape[0])
+        return np.einsum("tf,fpc->tpc", fx.free_modal_coordinates[:, i, :n],
                          fx.stress_modes_named[:n])
     return np.einsum("tm,mpc->tpc", fx.modal_coordinates[:, i], fx.stress_modes_named)
 

@@ -1,5 +1,5 @@
 """The coupled (ffrf) route's stress against the full-FE reference driven by the same run's
-own loads, with what separates them taken apart (scripts/coupled_stress.py; docs/model.md
+own loads, with what separates them taken apart (scripts/coupled_stress.py; docs/flexible.md
 section 16), free of Exudyn.
 
 For a flexible link of an ffrf run with its every-step records, on the named elements:
@@ -14,8 +14,9 @@ For a flexible link of an ffrf run with its every-step records, on the named ele
   then its integrator and the floating-frame coupling; the difference from the line above
   is the basis' truncation);
 - ``coupled``: the coupled run's stresses (its whole basis as integrated);
-- issue 10's measure: the coupled deformation's free-free part against the exact response
-  of the ten free-free modes to the same loads (the paper's modal route).
+- issue 10's measure: the coupled deformation's first ten free-free modes against their
+  exact response to the same loads (the paper's modal route), and its whole free-free part
+  against the exact response of as many free-free modes (the integrator's effect on them).
 """
 
 from __future__ import annotations
@@ -80,8 +81,11 @@ def coupled_routes(rec: RunRecord, link: int = 50, reference_modes: int = REFERE
     half = reference_modes // 2  # the reference's own convergence: half the modes
     ref_half = named_measures(ls.route_stress(model, "corrected", c, dt, load, half,
                                          P[:, :half]).at(el), names).max(0)
+    n_free = rb.n_free
     paper = named_measures(ls.route_stress(model, "modal", c, dt, load, 10, P[:, :10]).at(el),
-                      names)
+                           names)
+    free_exact = named_measures(ls.route_stress(model, "modal", c, dt, load, n_free,
+                                                P[:, :n_free]).at(el), names)
     del P
 
     log("reference with the pin loads on the interface nodes")
@@ -100,6 +104,7 @@ def coupled_routes(rec: RunRecord, link: int = 50, reference_modes: int = REFERE
     sm = stress_modes(fe.mesh.nodes, fe.mesh.hexes, fe.D, rb.Phi)[:, el]  # (m, P, 6)
     hist["basis, exact"] = named_measures(np.einsum("tm,mpc->tpc", Pb, sm), names)
     hist[COUPLED] = named_measures(coupled_stresses(rec, link)[:n_t], names)
+    ten = named_measures(coupled_stresses(rec, link, True, 10)[:n_t], names)
     free = named_measures(coupled_stresses(rec, link, free_only=True)[:n_t], names)
 
     peak = {k: v.max(0) for k, v in hist.items()}
@@ -119,6 +124,7 @@ def coupled_routes(rec: RunRecord, link: int = 50, reference_modes: int = REFERE
             peak["basis, exact"], peak["reference, interface loads"], names),
         "interface_vs_bore_loads_pct": _pct(peak["reference, interface loads"], ref, names),
         "reference_half_modes_pct": _pct(ref_half, ref, names),
-        "free_part_vs_ten_modes_exact_pct": _pct(free.max(0), paper.max(0), names),
+        "free_part_vs_ten_modes_exact_pct": _pct(ten.max(0), paper.max(0), names),
+        "free_part_vs_free_modes_exact_pct": _pct(free.max(0), free_exact.max(0), names),
     }
     return Study(summary, np.asarray(src.time[:n_t]), names, hist)
