@@ -91,8 +91,9 @@ def test_coupled_link_50_at_the_fine_step_is_within_10pct_of_its_own_reference(t
     """Issue 19's coupled route (docs/flexible.md, "Coupled runs against the reference of
     their own loads"): links 45-55 flexible with 40 free-free modes and the attachment
     vectors, elastic contact gaps, a fortieth of the vehicle's step, t <= 0.45 s (link 50's
-    first peak group at 0.39-0.41 s inside; about 50 min on 2 cores). Reference: the full-FE response (400 modes and the static rest) to the same
-    run's every-step loads of link 50. The coupled peaks of the three named elements are
+    first peak group at 0.39-0.41 s inside; about an hour on 2 cores). Reference: the
+    full-FE response (400 modes and the static rest) to the same run's every-step loads of
+    link 50. The coupled peaks of the three named elements are
     within 10 % of it, the reference is converged in its mode count (half the modes within
     1 %) and the ten modes' free part within 3 % of their exact response (no numerical
     damping of the modes)."""
