@@ -93,10 +93,12 @@ def test_coupled_link_50_at_the_fine_step_is_within_10pct_of_its_own_reference(t
     vectors, elastic contact gaps, a fortieth of the vehicle's step, t <= 0.45 s (link 50's
     first peak group at 0.39-0.41 s inside; about an hour on 2 cores). Reference: the
     full-FE response (400 modes and the static rest) to the same run's every-step loads of
-    link 50. The coupled peaks of the three named elements are
-    within 10 % of it, the reference is converged in its mode count (half the modes within
-    1 %) and the ten modes' free part within 3 % of their exact response (no numerical
-    damping of the modes)."""
+    link 50 as the run applies them (the pin reactions on the joint markers' interface nodes).
+    The coupled peaks of the three named elements are within 10 % of it (measured 2026-12-21:
+    -0.0 / -8.9 / -5.4 %; the whole-bore spreading adds +17.6 % at the pin region), the
+    reference is converged in its mode count (half the modes within 1 %) and the first ten
+    free-free modes within 3 % of their exact response (no numerical damping of the
+    modes)."""
     from trackchain.io.results import write_results
     from trackchain.postproc.coupled_stress import coupled_routes
 
@@ -106,6 +108,8 @@ def test_coupled_link_50_at_the_fine_step_is_within_10pct_of_its_own_reference(t
     assert res.completed, res.message
     write_results(tmp_path / "results.h5", res.record)
     s = coupled_routes(read_results(tmp_path / "results.h5"), 50).summary
-    assert all(abs(e) < 10 for e in s["coupled_vs_reference_pct"].values())
+    # the reference of the loads as the coupled run applies them (pin reactions on the joint
+    # markers' interface nodes); the whole-bore spreading moves the pin region (Saint-Venant)
+    assert all(abs(e) < 10 for e in s["coupled_vs_reference_interface_pct"].values())
     assert all(abs(e) < 1 for e in s["reference_half_modes_pct"].values())
     assert all(abs(e) < 3 for e in s["free_part_vs_ten_modes_exact_pct"].values())

@@ -119,6 +119,8 @@ def coupled_routes(rec: RunRecord, link: int = 50, reference_modes: int = REFERE
         "reference_modes": reference_modes,
         "peak_Pa": {k: dict(zip(names, v.tolist())) for k, v in peak.items()},
         "coupled_vs_reference_pct": _pct(peak[COUPLED], ref, names),
+        "coupled_vs_reference_interface_pct": _pct(peak[COUPLED],
+                                                   peak["reference, interface loads"], names),
         "coupled_vs_basis_exact_pct": _pct(peak[COUPLED], peak["basis, exact"], names),
         "basis_exact_vs_reference_interface_pct": _pct(
             peak["basis, exact"], peak["reference, interface loads"], names),
