@@ -95,7 +95,7 @@ def test_coupled_link_50_at_the_fine_step_is_within_10pct_of_its_own_reference(t
     full-FE response (400 modes and the static rest) to the same run's every-step loads of
     link 50 as the run applies them (the pin reactions on the joint markers' interface nodes).
     The coupled peaks of the three named elements are within 10 % of it (measured 2026-12-21:
-    -0.0 / -8.9 / -5.4 %; the whole-bore spreading adds +17.6 % at the pin region), the
+    -0.1 / -8.9 / -5.4 %; the whole-bore spreading adds +17.6 % at the pin region), the
     reference is converged in its mode count (half the modes within 1 %) and the first ten
     free-free modes within 3 % of their exact response (no numerical damping of the
     modes)."""
