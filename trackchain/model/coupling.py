@@ -244,14 +244,14 @@ class Runner:
         s_v = np.einsum("kam,nm->kna", S, self.modal_t)
         A = links.A[c]  # (nf, 3, 3)
         per_kind, moments = cf.per_kind.copy(), cf.moments.copy()
-        for k in range(S.shape[0]):
+        moved = BodyStates(links.R.copy(), links.A.copy(), links.v.copy(), links.w.copy())
+        for k in range(S.shape[0]):  # the rigid links stay as they are; the flexible rows move
             dR, th, dv, dw = (np.einsum("nij,nj->ni", A, s[k, :, sl]) for s in (s_q, s_v)
                               for sl in (slice(0, 3), slice(3, 6)))
-            moved = BodyStates(links.R.copy(), links.A.copy(), links.v.copy(), links.w.copy())
-            moved.R[c] += dR
+            moved.R[c] = links.R[c] + dR
             moved.A[c] = rotation_from_vector(th) @ A
-            moved.v[c] += dv
-            moved.w[c] += dw
+            moved.v[c] = links.v[c] + dv
+            moved.w[c] = links.w[c] + dw
             f = self.contact.evaluate(moved, wheels, dt)
             per_kind[k, c] = f.per_kind[k, c]
             moments[k, c] = f.moments[k, c] + _cross(dR, f.per_kind[k, c])  # about the frame's
