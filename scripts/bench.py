@@ -5,7 +5,8 @@ JSON file (the others kept).
 
 fe_link: per mesh resolution, meshing, assembling K and M and the free-free modes.
 vehicle: wall seconds per simulated second by part, and the step halving.
-flexible, floor, contact_backends, tolerance, coupling, postproc: see their modules.
+flexible, floor, contact_backends, tolerance, coupling, postproc, every_link: see their
+modules.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from trackchain.app.bench.coupling import bench_coupling
 from trackchain.app.bench.fe_link import bench_fe_link
 from trackchain.app.bench.flexible import bench_flexible
 from trackchain.app.bench.floor import bench_floor
-from trackchain.app.bench.postproc import bench_postproc
+from trackchain.app.bench.postproc import bench_every_link, bench_postproc
 from trackchain.app.bench.tolerance import bench_tolerance
 from trackchain.app.bench.vehicle import bench_vehicle
 from trackchain.io.files import write_json
@@ -63,6 +64,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--postproc-steps", type=int, default=0,
                     help="output steps of the post-processing benchmark (0: skip; 3500 = the "
                     "paper case)")
+    ap.add_argument("--every-link-steps", type=int, default=0,
+                    help="steps of the every-link stress benchmark (0: skip; 14001 = the "
+                    "paper run)")
     args = ap.parse_args(argv)
     path = Path(args.out)
     data = json.loads(path.read_text()) if path.is_file() else {}
@@ -93,6 +97,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.postproc_steps > 0:
         data["postproc"] = bench_postproc(args.postproc_steps)
         print(json.dumps(data["postproc"], indent=2))
+    if args.every_link_steps > 0:
+        data["every_link"] = bench_every_link(args.every_link_steps)
+        print(json.dumps(data["every_link"], indent=2))
     data["final_configuration"] = final_configuration(data)
     write_json(path, data)
     return 0

@@ -66,13 +66,14 @@ def test_table1_marks_a_frequency_beyond_ten_percent():
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("repro") / "quick"
-    assert main(["reproduce", "--quick", "--out", str(out), "--no-progress"]) == 0
+    assert main(["reproduce", "--quick", "--ensemble", "1", "--out", str(out),
+                 "--no-progress"]) == 0
     return out
 
 
 TITLES = ["Model size", "Table I", "Table II", "The forward motion", "Contact forces",
           "Dynamic versus static stress", "Modal forces by origin", "Fatigue damage",
-          "Provenance", "Figures"]
+          "Every link of this run", "Provenance", "Figures"]
 
 
 def test_reproduce_quick_writes_every_table(quick):
@@ -89,6 +90,9 @@ def test_reproduce_quick_writes_every_table(quick):
     assert {"fig12_mesh.png", "fig13_modes.png", "fig06_chassis_velocity.png"} <= set(figs)
     for name in figs:
         assert f"(figures/{name})" in md
+    # a single run (--ensemble 1): no ensemble, the figures say which run they show
+    assert not (quick / "ensemble.json").exists() and "## An ensemble" not in md
+    assert "fig20a rear joint reaction (the unperturbed run, seed 0" in md
 
 
 def test_reproduce_html_is_self_contained(quick):

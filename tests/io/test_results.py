@@ -44,7 +44,8 @@ def test_round_trip_holds_every_dataset_and_attribute(tmp_path):
 
     made = run(load_params(), t_end=0.003, progress=False).record
     rec = read_results(write_results(tmp_path / "results.h5", made))
-    for a, b in ((made, rec), (made.every_step, rec.every_step)):  # and the every-step group
+    for a, b in ((made, rec), (made.every_step, rec.every_step),  # and the every-step group
+                 (made.every_step_loads, rec.every_step_loads)):  # and every link's loads
         for path, x in flatten(a).items():
             np.testing.assert_array_equal(flatten(b)[path], x, err_msg=path)
             assert flatten(b)[path].dtype.kind == np.asarray(x).dtype.kind, path
@@ -65,6 +66,13 @@ def test_bulk_datasets_are_chunked_and_compressed(run_dir):
     with h5py.File(run_dir / "results.h5") as f:
         d = f["contact/force_global"]
         assert d.compression == "gzip" and d.shuffle and d.chunks[0] <= 64
+
+
+def test_every_link_loads_are_one_lzf_series_per_link(run_dir):
+    with h5py.File(run_dir / "results.h5") as f:
+        d = f["every_step_loads/components"]
+        assert d.shape[:2] == (84, 33) and d.chunks == (1, 33, d.shape[2])
+        assert d.compression == "lzf" and d.shuffle
 
 
 def _refused(path, match, capsys, command):
@@ -177,3 +185,18 @@ def test_a_bad_every_step_group_is_refused(run_dir, tmp_path, capsys, damage, ma
             del f[name]
             f[name] = a
     _refused(path, match, capsys, ["postprocess", str(d), "--force", "--no-progress"])
+
+
+@pytest.mark.parametrize("damage", ["other links", "other names", "short time"])
+def test_a_bad_every_link_loads_group_is_refused(run_dir, tmp_path, capsys, damage):
+    d, path = _copy(run_dir, tmp_path, "results.h5")
+    with h5py.File(path, "a") as f:
+        name = {"other links": "every_step_loads/link_number",
+                "other names": "every_step_loads/names",
+                "short time": "every_step_loads/time"}[damage]
+        a = f[name][()]
+        a = a[::-1] if damage != "short time" else a * 0.5
+        del f[name]
+        f[name] = a
+    _refused(path, "every_step_loads does not hold every link", capsys,
+             ["postprocess", str(d), "--force", "--no-progress"])

@@ -50,7 +50,9 @@ def test_postprocess_command(run_dir, capsys):
         np.testing.assert_array_equal(f["all_links/time"][()], rec.time)
         n_out = len(rec.time)
         assert f["all_links/P_dynamic"].shape == (n_out, 84, 4)  # every link
-        assert f["all_links/modal_forces/contact"].shape == (n_out, 84, 4)
+        # every link's reported stress from its every-step loads
+        assert f["every_link/peak_von_mises_dynamic"].shape == (84, 1488)
+        assert list(f["every_link/links"][()]) == list(rec.contact.link_number)
         li = list(f["all_links/links"][()]).index(50)
         by_records = postprocess_link(rec, 50, 4, forcing="records", stress="modal")
         np.testing.assert_allclose(f["all_links/P_dynamic"][:, li], by_records.P_dynamic,

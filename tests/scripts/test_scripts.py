@@ -312,3 +312,29 @@ def test_coupled_stress_small(tmp_path, capsys):
     assert fi["omega_h"][-1] == pytest.approx(2 * 3.14159265 * 2352.8 * 2.5e-4, rel=1e-3)
     assert fi["spectral_radius"] == 0.6 and not fi["modal_response_faithful"]
     assert fi["algorithmic_damping"][-1] > fi["algorithmic_damping"][0] > 0
+
+
+def test_ensemble_stress_small(tmp_path):
+    """The stress ensemble on Dask writes its statistics, convergence and figure; its
+    median over two runs is that of the per-run values it lists."""
+    import numpy as np
+
+    out = tmp_path / "ens"
+    assert load("ensemble_stress").main(["--runs", "2", "--sizes", "1,2", "--workers", "2",
+                                         "--t-end", "0.03", "--out", str(out)]) == 0
+    data = json.loads((out / "ensemble_stress.json").read_text())
+    assert data["used"] == 2 and data["seeds"] == [0, 1] and not data["failed"]
+    assert (out / "ensemble_ratios.png").stat().st_size > 0
+    conv = data["convergence"]["ratio"]
+    assert conv["sizes"] == [1, 2]
+    for name, rows in conv["named"].items():
+        per_run = [np.median(m["values"]["named"][name]["ratio"]) for m in data["members"]]
+        assert rows["2"]["median_of_link_medians"] == pytest.approx(np.median(per_run))
+        assert rows["1"]["median_of_link_medians"] == pytest.approx(per_run[0])
+        assert rows["2"]["change_vs_largest"]["median_of_link_medians"] == 0
+    assert data["cost_per_run_s"]["median"] > 0
+
+
+def test_ensemble_stress_refuses_bad_sizes(tmp_path, capsys):
+    assert load("ensemble_stress").main(["--runs", "0", "--out", str(tmp_path)]) == 2
+    assert "ensemble = 0" in capsys.readouterr().err

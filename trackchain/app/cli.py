@@ -236,6 +236,18 @@ def _add_reproduce(sub) -> None:
                    "pipeline, not the paper case")
     p.add_argument("--force", action="store_true", help="replace the files of an existing "
                    "output folder")
+    from trackchain.app.ensemble import DEFAULT_RUNS
+
+    p.add_argument("--ensemble", type=int, default=DEFAULT_RUNS, metavar="N", help="runs "
+                   "of the ensemble: the unperturbed run and N - 1 runs with the initial "
+                   "state shifted by 1e-9 m, whose chaotic numbers the report gives as "
+                   "distributions (1: the single run)")
+    p.add_argument("--workers", type=int, default=1, help="local Dask worker processes for "
+                   "the perturbed runs (beside the main run's own process)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS", help="a running Dask "
+                   "scheduler for the perturbed runs instead of a local cluster")
+    p.add_argument("--reference", action="store_true", help="also link 50's full-FE "
+                   "reference stress (every mode of the paper mesh; 2-3 min more on 2 cores)")
     add_progress(p)
     p.set_defaults(func=cmd_reproduce)
 
@@ -245,10 +257,16 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     from trackchain.app.jobs import default_out, reproduce_job
 
     out = args.out or default_out("reproduce")
-    r = reproduce_job(out, quick=args.quick, progress=not args.no_progress, force=args.force)
+    r = reproduce_job(out, quick=args.quick, progress=not args.no_progress, force=args.force,
+                      ensemble=args.ensemble, workers=args.workers, scheduler=args.scheduler,
+                      reference=args.reference)
     c = r["counts"]
+    ens = r["ensemble"]
+    runs = "" if ens is None else f"; ensemble: {ens['used']} runs used" + (
+        f", {len(ens['failed'])} failed (seeds "
+        f"{', '.join(str(f['seed']) for f in ens['failed'])})" if ens["failed"] else "")
     print(f"written: {r['report_md']}, {r['report_html']} ({c['agrees']} agree, "
-          f"{c['differs']} differ, {c['reported']} reported; {r['wall_s']:.0f} s)")
+          f"{c['differs']} differ, {c['reported']} reported{runs}; {r['wall_s']:.0f} s)")
     return 0 if r["completed"] else 1
 
 

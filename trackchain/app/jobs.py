@@ -142,7 +142,7 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
                              "them")
         for p in derived_files(run_dir):  # the old post-processing and figures drawn from it
             p.unlink()
-    bar = _bar(progress, "postprocess", 3 + len(STAGES) + int(fatigue) + int(reference))
+    bar = _bar(progress, "postprocess", 4 + len(STAGES) + int(fatigue) + int(reference))
     bar.set_postfix_str("reading results")
     rec = _read_run(run_dir, link)
 
@@ -161,6 +161,13 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
     coupled = coupled_summary(rec, s)
     if coupled is not None:  # an ffrf run's flexible link: its stresses in the coupled run
         s["coupled"] = coupled
+    ev = None
+    if rec.every_step_loads is not None:  # every link from its every-step loads
+        from trackchain.postproc.every_link import every_link_of_run, every_link_summary
+
+        stage("every link, every step")
+        ev = every_link_of_run(rec, fatigue=fatigue)
+        s["every_link"] = every_link_summary(ev, link)
     fat = None
     if fatigue:  # every element's stress history, rainflow and Miner (link-stress.md section 18)
         from trackchain.postproc.fatigue import fatigue_record, fatigue_summary, link_fatigue
@@ -173,6 +180,10 @@ def postprocess_job(run_dir: str | Path, link: int = 50, n_modes: int = 10,
     record = to_record(post, rec.info.run_id, s)
     if fat is not None:
         record = dataclasses.replace(record, fatigue=fatigue_record(fat))
+    if ev is not None:
+        from trackchain.postproc.every_link import to_record as every_link_record
+
+        record = dataclasses.replace(record, every_link=every_link_record(ev))
     write_postproc(targets[0], record)
     write_json(targets[1], s)
     _write_snapshots_vtu(run_dir, rec.params, {k: v[3] for k, v in post.snapshots.items()})
@@ -232,12 +243,19 @@ QUICK_T_END = 0.05  # s: `reproduce --quick`, a test of the whole pipeline
 
 
 def reproduce_job(out_dir: str | Path, quick: bool = False, progress: bool = True,
-                  force: bool = False, link: int = 50) -> dict:
+                  force: bool = False, link: int = 50, ensemble: int | None = None,
+                  workers: int = 1, scheduler: str | None = None,
+                  reference: bool = False) -> dict:
     """The paper's case in one go: the vehicle's counts, the forward run, its every-step
-    post-processing of ``link`` (with its fatigue damage), the figures, the link's modes
-    (Table I, Fig. 12-13) and the report (``report.md``, ``report.html``). ``quick``: a
-    ``QUICK_T_END`` s run (tests).
-    Returns {"report_md", "report_html", "counts" (agrees/differs/reported), "wall_s"}."""
+    post-processing of ``link`` (with its fatigue damage; with ``reference`` its full-FE
+    reference stress) and of every link, the figures,
+    the link's modes (Table I, Fig. 12-13) and the report (``report.md``, ``report.html``).
+    With ``ensemble`` N > 1 (default ``DEFAULT_RUNS``) N - 1 perturbed runs go beside it on
+    a Dask cluster (``workers`` local processes, or ``scheduler``'s), and the report gives
+    the chaotic numbers over the N runs (``ensemble.json``). ``quick``: a ``QUICK_T_END`` s
+    run (tests).
+    Returns {"report_md", "report_html", "counts" (agrees/differs/reported), "wall_s",
+    "ensemble" (runs used, failed)}."""
     import hashlib
     import platform
     import sys
@@ -246,14 +264,19 @@ def reproduce_job(out_dir: str | Path, quick: bool = False, progress: bool = Tru
     import scipy
 
     import trackchain
+    from trackchain.app.ensemble import DEFAULT_RUNS, Members, check_runs
     from trackchain.app.report import build_report, write_report
     from trackchain.fe_link.link import analyse_link, paper_reference
     from trackchain.params import load_params, to_toml
 
+    runs = check_runs(DEFAULT_RUNS if ensemble is None else ensemble)
+    if not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
+        raise ParameterError(f"workers = {workers!r}: must be an integer >= 1")
     params = load_params()
     if quick:
         params = checked_params(params, QUICK_T_END, None)
     out = prepare_run_dir(out_dir, force)  # refused before any work unless --force
+    (out / "ensemble.json").unlink(missing_ok=True)
     wall: dict[str, float] = {}
     t0 = time.perf_counter()
 
@@ -267,15 +290,23 @@ def reproduce_job(out_dir: str | Path, quick: bool = False, progress: bool = Tru
 
     counts = system_counts(build_vehicle(params))
     lap("counts")
-    summary = simulate_job(params, out, progress=progress, force=True)
-    lap("simulate")
-    post = None
-    if summary["completed"]:
-        # the full-FE reference (about 100 s) beside the reported stress; not in a quick run
-        post = postprocess_job(out, link, force=True, progress=progress, fatigue=True,
-                               reference=not quick)
-    lap("postprocess")
-    figures_job(out, link, progress=progress)
+    members = Members(params, range(1, runs), workers, scheduler)  # beside the main run
+    try:
+        summary = simulate_job(params, out, progress=progress, force=True)
+        lap("simulate")
+        post = None
+        if summary["completed"]:
+            # the full-FE reference (2-3 min on 2 cores) beside the reported stress, if asked
+            post = postprocess_job(out, link, force=True, progress=progress, fatigue=True,
+                                   reference=reference)
+        lap("postprocess")
+        figures_job(out, link, progress=progress)
+        if summary.get("interrupted"):  # stopped by the user: no waiting for the others
+            members.close()
+        ens = _ensemble(out, params, summary, members, link, runs)
+        lap("ensemble")
+    finally:
+        members.close()
     modes = analyse_link(params.link, "paper", 10)
     ms = modes.summary()
     write_json(out / "modes.json", ms)
@@ -298,9 +329,54 @@ def reproduce_job(out_dir: str | Path, quick: bool = False, progress: bool = Tru
         "date": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
         **{f"wall {k[:-2].replace('_', ' ')}": f"{v:.1f} s" for k, v in wall.items()},
     }
+    provenance["ensemble"] = (f"{runs} run(s): seed 0 (unperturbed; the figures and the "
+                              "single-run tables) and seeds 1 ... N-1, shifted by 1e-9 m"
+                              if runs > 1 else "1 run (seed 0, unperturbed)")
     figs = sorted((out / FIGURES).glob("*.png"))
     rep = build_report(summary, post, ms, counts, paper_reference(), provenance,
-                       [(p.stem.replace("_", " "), p) for p in figs], quick=quick)
+                       [(_caption(p.stem), p) for p in figs], quick=quick, ensemble=ens)
     md, page = write_report(rep, out)
     return {"report_md": str(md), "report_html": str(page), "counts": rep.counts(),
-            "completed": summary["completed"], "wall_s": sum(wall.values())}
+            "completed": summary["completed"], "wall_s": sum(wall.values()),
+            "ensemble": None if ens is None else {"used": ens["used"], "failed": ens["failed"]}}
+
+
+def _caption(stem: str) -> str:
+    """A report figure's caption: its name, and which run it shows."""
+    text = stem.replace("_", " ")
+    if stem.startswith("ensemble"):
+        return text + " (every run of the ensemble)"
+    if stem.startswith(("fig12", "fig13")):
+        return text
+    return text + " (the unperturbed run, seed 0: one realisation)"
+
+
+def _ensemble(out: Path, params: Params, summary: dict, members, link: int, runs: int
+              ) -> dict | None:
+    """The ensemble's members gathered beside the main run's values, ``ensemble.json`` and
+    its figures; None for a single run."""
+    if runs == 1 or (members.seeds and members.client is None):  # single, or cancelled
+        return None
+    from trackchain.app.ensemble import values_of_record
+    from trackchain.io.results import read_results
+    from trackchain.postproc.ensemble import ensemble_summary
+    from trackchain.visuals.ensemble import draw_distributions, draw_ensemble
+
+    t0 = time.perf_counter()
+    main = {"seed": 0, "completed": summary["completed"], "message": summary["message"],
+            "wall_s": summary["wall_s"], "values": None}
+    if summary["completed"]:
+        main["values"] = values_of_record(read_results(out / RESULTS), params)
+    main["wall_s"] += time.perf_counter() - t0
+    every = [main] + members.gather()
+    ens = ensemble_summary(every, link)
+    ens["members"] = every
+    write_json(out / "ensemble.json", ens)
+    used = [m for m in every if m.get("values")]
+    if used:
+        draw_distributions(used, out / FIGURES / "ensemble_ratios.png",
+                           f"Dynamic/static ratio of every link, {len(used)} runs", link)
+        draw_ensemble([m["values"]["ranking"] for m in used], out / FIGURES /
+                      "ensemble_ranking.png", f"Contact ranking over {len(used)} runs",
+                      [f"seed {m['seed']}" for m in used])
+    return ens

@@ -319,12 +319,123 @@ def fatigue_table(fat: dict) -> Table:
     return t
 
 
+def _label(name: str) -> str:
+    return name.replace("element_", "element ").replace("_", " ")
+
+
+def every_link_table(ev: dict) -> Table:
+    """Every link's dynamic/static ratios and fatigue, from its every-step loads (beyond
+    the paper: it analysed link 50)."""
+    ref = ev.get("reference_link")
+    t = Table(f"Every link of this run, every step ({ev['links']} links; {ev['route']}): the "
+              f"distribution over the links, link {ref} one sample of it")
+    for name, d in ev["named"].items():
+        r = d["ratio_dynamic_static"]
+        own = d.get("reference_link")
+        t.rows.append(Row(
+            f"{_label(name)}: dynamic/static ratio over the links, median [10-90 %] "
+            "(min-max)", "dynamic above static (link 50)",
+            f"{r['median']:.2f} [{r['p10']:.2f}-{r['p90']:.2f}] ({r['min']:.2f}-"
+            f"{r['max']:.2f})", "", _verdict(r["median"] > AMPLIFIED),
+            f"the static approach is not conservative in "
+            f"{100 * d['static_not_conservative_share']:.0f} % of the links"
+            + (f"; link {ref}: {own['ratio_dynamic_static']:.2f}, rank {own['rank_of_ratio']}"
+               f" of {ev['links']}" if own else "")))
+        p = d["peak_dynamic_Pa"]
+        t.rows.append(Row(f"{_label(name)}: peak dynamic stress over the links, median "
+                          "(max)", "", f"{p['median'] / 1e6:.1f} ({p['max'] / 1e6:.1f}) MPa",
+                          "", "reported", f"largest at link {d['link_of_largest_dynamic']}"))
+    e = ev["element_ratio_median_stressed"]
+    t.rows.append(Row("each link's median element ratio (stressed elements), over the links "
+                      "median (min-max)", "", f"{e['median']:.2f} ({e['min']:.2f}-"
+                      f"{e['max']:.2f})", "", "reported", ""))
+    fat = ev.get("fatigue")
+    if fat:
+        for row in [r for r in fat["most_damaged"] if r["damage_dynamic"] > 0][:5]:
+            r = row["ratio_dynamic_static"]
+            t.rows.append(Row(f"most damaged: link {row['link']}, element {row['element']}, "
+                              "damage per run dynamic / static", "",
+                              f"{row['damage_dynamic']:.3g} / {row['damage_static']:.3g}",
+                              "", "reported", f"ratio {r:.0f}" if r else "static: none"))
+        ld, ls_ = fat["link_damage_dynamic"], fat["link_damage_static"]
+        t.rows.append(Row("each link's largest element damage per run, over the links median "
+                          "(max), dynamic / static", "", f"{ld['median']:.3g} ({ld['max']:.3g}) "
+                          f"/ {ls_['median']:.3g} ({ls_['max']:.3g})", "", "reported", ""))
+        t.rows.append(Row("links with fatigue damage, dynamic / static", "",
+                          f"{fat['links_damaged_dynamic']} / {fat['links_damaged_static']} "
+                          f"of {ev['links']}", "", "reported", fat["damage_per"]))
+    return t
+
+
+def ensemble_table(ens: dict) -> Table:
+    """The chaotic numbers over an ensemble of perturbed runs (beyond the paper)."""
+    ref = ens.get("reference_link")
+    t = Table(f"An ensemble of {ens['runs']} runs (initial state shifted by 1e-9 m, seeds "
+              f"{', '.join(map(str, ens['seeds']))}; {ens['used']} used): medians, ranges and "
+              "the per-run values", note="" if not ens["failed"] else "Failed runs, left out: "
+              + "; ".join(f"seed {f['seed']}: {f['message']}" for f in ens["failed"]))
+    for name, q in ens["named"].items():
+        r = q["ratio"]
+        nc = q["static_not_conservative"]
+        if ref is not None:
+            per = ", ".join(f"{x:.2f}" for x in r["per_run_reference_link"])
+            s = r["reference_link"]
+            t.rows.append(Row(f"{_label(name)}: link {ref}'s dynamic/static ratio, median over "
+                              "the runs (range)", "dynamic above static",
+                              f"{s['median']:.2f} ({s['min']:.2f}-{s['max']:.2f})", "",
+                              _verdict(s["median"] > AMPLIFIED),
+                              f"per run: {per}; the static approach is not conservative in "
+                              f"{nc['runs_at_reference_link']} of {nc['of_runs']} runs"))
+        m = r["median_over_links"]
+        per = ", ".join(f"{x:.2f}" for x in r["per_run_median_over_links"])
+        pooled = r["pooled"]
+        t.rows.append(Row(f"{_label(name)}: median ratio over the links, over the runs (range)",
+                          "", f"{m['median']:.2f} ({m['min']:.2f}-{m['max']:.2f})", "",
+                          "reported", f"per run: {per}; pooled over runs and links "
+                          f"{pooled['median']:.2f} [{pooled['p10']:.2f}-{pooled['p90']:.2f}]; "
+                          f"not conservative in {100 * nc['share_of_links_pooled']:.0f} % of "
+                          "the links"))
+        pk = q["dynamic_Pa"]
+        t.rows.append(Row(f"{_label(name)}: peak dynamic stress, median over the links, over "
+                          "the runs (range)", "", f"{pk['median_over_links']['median'] / 1e6:.1f} "
+                          f"({pk['median_over_links']['min'] / 1e6:.1f}-"
+                          f"{pk['median_over_links']['max'] / 1e6:.1f}) MPa", "", "reported",
+                          "" if ref is None else f"link {ref}: "
+                          f"{pk['reference_link']['median'] / 1e6:.1f} "
+                          f"({pk['reference_link']['min'] / 1e6:.1f}-"
+                          f"{pk['reference_link']['max'] / 1e6:.1f}) MPa"))
+        if "damage_dynamic" in q:
+            d = q["damage_dynamic"]["pooled"]
+            t.rows.append(Row(f"{_label(name)}: fatigue damage per run, pooled median "
+                              "(max)", "", f"{d['median']:.3g} ({d['max']:.3g})", "",
+                              "reported", "runs x links"))
+    for kind, f in ens.get("contact_peak_force", {}).items():
+        m = f["median_over_links_N"]
+        own = f.get("reference_link_N")
+        t.rows.append(Row(f"{kind} contact: a link's peak force, median over the links, over "
+                          "the runs (range)", "", f"{m['median'] / 1e3:.1f} ({m['min'] / 1e3:.1f}-"
+                          f"{m['max'] / 1e3:.1f}) kN", "", "reported", "" if not own else
+                          f"link {ref}: {own['median'] / 1e3:.1f} ({own['min'] / 1e3:.1f}-"
+                          f"{own['max'] / 1e3:.1f}) kN"))
+    v = ens.get("chassis_speed_mps")
+    if v:
+        t.rows.append(Row("final chassis speed over the runs, median (range)", "",
+                          f"{v['median']:.3f} ({v['min']:.3f}-{v['max']:.3f}) m/s", "",
+                          "reported", "not chaotic at this resolution" if v["max"] - v["min"]
+                          < 0.01 else ""))
+    kinds = ens.get("largest_wheel_kind_per_run")
+    if kinds:
+        t.rows.append(Row("the wheel kind that loads most links hardest, per run", "",
+                          ", ".join(kinds), "", "reported", ""))
+    return t
+
+
 # ------------------------------------------------------------------------------------------
 # Build and write
 # ------------------------------------------------------------------------------------------
 def build_report(summary: dict, post: dict | None, modes: dict, counts: dict, paper: dict,
-                 provenance: dict, figures: list[tuple[str, Path]], quick: bool = False
-                 ) -> Report:
+                 provenance: dict, figures: list[tuple[str, Path]], quick: bool = False,
+                 ensemble: dict | None = None) -> Report:
     """The report from the jobs' outputs (dicts as written to their JSON files)."""
     veh = paper["vehicle"]
     tables = [counts_table(counts, veh), table1(modes),
@@ -334,9 +445,19 @@ def build_report(summary: dict, post: dict | None, modes: dict, counts: dict, pa
         tables += [stress_table(post)]
         if post.get("reference"):
             tables.append(reference_table(post))
+        else:
+            tables[-1].note = (
+                "The full-FE reference of these loads is not computed in this report "
+                "(`trackchain reproduce --reference` adds it, 2-3 min on 2 cores); the "
+                "reported route's error against it on the paper run is measured in "
+                "docs/link-stress.md section 13.")
         tables.append(modal_force_table(post))
         if post.get("fatigue"):
             tables.append(fatigue_table(post["fatigue"]))
+        if post.get("every_link"):
+            tables.append(every_link_table(post["every_link"]))
+    if ensemble is not None and ensemble.get("runs", 1) > 1 and ensemble.get("named"):
+        tables.append(ensemble_table(ensemble))
     intro = ("Campanelli, Shabana & Choi, \"Chain vibration and dynamic stress in "
              "three-dimensional multibody tracked vehicles\", Multibody System Dynamics 2 "
              "(1998), reproduced by trackchain. Each row gives the paper's value, ours and the "

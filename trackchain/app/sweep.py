@@ -56,6 +56,7 @@ from pathlib import Path
 from typing import Any
 
 from trackchain.app.args import HelpFormatter
+from trackchain.app.cluster import client as _client
 from trackchain.errors import InputError, ParameterError
 from trackchain.io.files import atomic_path, write_json
 from trackchain.params import Params, load_params, params_from_dict, read_toml, to_toml
@@ -488,24 +489,6 @@ class SweepResult:
     @property
     def failed(self) -> list[dict]:
         return [r for r in self.rows if r["status"] == FAILED]
-
-
-def _client(scheduler: str | None, workers: int):
-    """A ``dask.distributed.Client``: of the existing scheduler at ``scheduler``, or of a new
-    local cluster of ``workers`` processes with one thread each (closed with the client)."""
-    import logging
-
-    from dask.distributed import Client, LocalCluster
-
-    if scheduler is None:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
-        client = Client(cluster)
-        return client, cluster
-    try:
-        return Client(scheduler, timeout="10s"), None
-    except (OSError, ValueError, TypeError) as exc:
-        raise InputError(f"scheduler = {scheduler!r}: cannot connect ({exc})") from exc
 
 
 def run_sweep(sweep: Sweep, out: str | Path, scheduler: str | None = None,

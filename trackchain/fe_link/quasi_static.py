@@ -43,6 +43,13 @@ def component_names(labels=tuple(LOAD_SETS)) -> tuple[str, ...]:
     return tuple(f"{lab}.{ax}" for lab in labels for ax in AXES) + CENTRIFUGAL
 
 
+def compact_component_names() -> tuple[str, ...]:
+    """The compact load components a run keeps for every link at every step: the loaded
+    sets' wrench components of :func:`component_names`, then the body angular velocity
+    'omega.x/y/z' (the nine centrifugal components follow from it)."""
+    return component_names()[:6 * len(LOAD_SETS)] + ("omega.x", "omega.y", "omega.z")
+
+
 def component_loads(nodes: np.ndarray, node_sets: dict, M, sets: dict = LOAD_SETS
                     ) -> np.ndarray:
     """Nodal force patterns (3n, J) of the components of :func:`component_names` (``sets``:

@@ -26,6 +26,8 @@ from trackchain.io.schema import (
     POSTPROC_FORMAT,
     RESULTS_FORMAT,
     CorrectedRecord,
+    EveryLinkRecord,
+    EveryStepLoads,
     FatigueRecord,
     FlexibleRecord,
     PostprocRecord,
@@ -65,9 +67,13 @@ def _write_datasets(f, cls: type, arrays: dict, prefix: str) -> None:
         if spec.dtype == "str":
             a = np.array([str(x) for x in a], dtype="S")
         kw = {}
-        if spec.shape[0] in ("n", "N") and a.size > COMPRESS_ABOVE:
+        if spec.shape[0] in ("n", "N", "s") and a.size > COMPRESS_ABOVE:
             kw = {"chunks": (min(CHUNK_ROWS, a.shape[0]),) + a.shape[1:],
                   "compression": "gzip", "compression_opts": 4, "shuffle": True}
+        elif spec.shape[-1] == "s" and a.size > COMPRESS_ABOVE:  # series: fast lzf, a chunk
+            # a series each (every_step_loads: 2.2 s for 310 MB, gzip 6.2 s, 6 % smaller)
+            kw = {"chunks": (1,) * (a.ndim - 2) + a.shape[-2:], "compression": "lzf",
+                  "shuffle": True}
         d = f.create_dataset(prefix + name, data=a, **kw)
         d.attrs["unit"], d.attrs["frame"], d.attrs["meaning"] = (spec.unit, spec.frame,
                                                                  spec.meaning)
@@ -162,7 +168,7 @@ def _decoded(a: np.ndarray, dtype: str) -> np.ndarray:
 def write_results(path: str | Path, record: RunRecord) -> Path:
     """Write the records of a run to ``path`` (HDF5) atomically, with its every-step
     records (``record.every_step``) under ``every_step/``."""
-    subs = {g: getattr(record, g) for g in ("every_step", "flexible")
+    subs = {g: getattr(record, g) for g in ("every_step", "flexible", "every_step_loads")
             if getattr(record, g) is not None}
     return _write(path, RESULTS_FORMAT, record, subs)
 
@@ -175,7 +181,8 @@ def read_results(path: str | Path) -> RunRecord:
 
     arrays, values, info_cls, subs = _read(path, RESULTS_FORMAT, RunRecord, "results",
                                            {"every_step": RunRecord,
-                                            "flexible": FlexibleRecord})
+                                            "flexible": FlexibleRecord,
+                                            "every_step_loads": EveryStepLoads})
     try:
         values["params"] = params_from_dict(with_postproc_tables(values["params"]))
     except InputError as exc:
@@ -211,8 +218,21 @@ def read_results(path: str | Path) -> RunRecord:
                                   f"({info.dt:g} s) of the records' times")
         every = build(RunRecord, sub, info)
     flexible = _check_flexible(path, info, subs.get("flexible"), arrays["time"])
+    loads = subs.get("every_step_loads")
+    if loads is not None:
+        from trackchain.fe_link.quasi_static import compact_component_names
+
+        COMPACT_NAMES = compact_component_names()
+        t, every_n = loads["time"], round(info.output_dt / info.dt)
+        if (list(loads["link_number"]) != list(top.link_bodies)
+                or tuple(loads["names"]) != COMPACT_NAMES
+                or not np.array_equal(t[::every_n], arrays["time"])):
+            raise FileFormatError(f"{path}: group every_step_loads does not hold every "
+                                  f"link's components {COMPACT_NAMES[0]} ... at every step "
+                                  f"({info.dt:g} s) of the records' times")
+        loads = build(EveryStepLoads, loads, None)
     return dataclasses.replace(build(RunRecord, arrays, info), every_step=every,
-                               flexible=flexible)
+                               flexible=flexible, every_step_loads=loads)
 
 
 def _check_flexible(path, info, sub: dict | None, times: np.ndarray) -> FlexibleRecord | None:
@@ -236,7 +256,7 @@ def _check_flexible(path, info, sub: dict | None, times: np.ndarray) -> Flexible
 
 # the optional groups of postproc.h5: group -> record (a PostprocRecord field of that name)
 POSTPROC_SUBS = {"fatigue": FatigueRecord, "corrected": CorrectedRecord,
-                 "reference": ReferenceRecord}
+                 "reference": ReferenceRecord, "every_link": EveryLinkRecord}
 
 
 def write_postproc(path: str | Path, record: PostprocRecord) -> Path:

@@ -167,6 +167,24 @@ class FlexibleRecord:
 
 
 @dataclass(frozen=True)
+class EveryStepLoads:
+    """Every link's load components at every step (``every_step_loads/`` in results.h5):
+    what the reported stress of every link needs (docs/link-stress.md section 19)."""
+
+    time: np.ndarray = ds(("s",), "s", "", "every step's time, t = 0 ... t_end")
+    link_number: np.ndarray = ds(("L",), "", "", "link numbers, right chain then left", "int")
+    names: np.ndarray = ds(("C",), "", "", "the components: '<set>.<Fx..Mz>' for the five "
+                           "loaded node sets (ground, rails, sprocket, rear, front), then "
+                           "'omega.x/y/z'", "str")
+    components: np.ndarray = ds(("L", "C", "s"), "N, N m, rad/s", "link",
+                                "each set's force and moment about the link's centre of "
+                                "mass summed over the loads on it (contact held over the "
+                                "step ending at the record, joint reactions at it), and the "
+                                "body angular velocity; a series per link and component "
+                                "(lzf-compressed, one chunk a link)")
+
+
+@dataclass(frozen=True)
 class RunInfo:
     run_id: str = attr("", "unique id of the run (also in summary.json and postproc.h5)", "str")
     completed: bool = attr("", "the run reached t_end", "bool")
@@ -200,6 +218,9 @@ class RunRecord:
     every_step: RunRecord | None = field(default=None, metadata={"sub_record": True})
     # an ffrf run's flexible links (``flexible/``); None for rigid links
     flexible: FlexibleRecord | None = field(default=None, metadata={"sub_record": True})
+    # every link's load components at every step (``every_step_loads/``); None if not kept
+    every_step_loads: EveryStepLoads | None = field(default=None,
+                                                    metadata={"sub_record": True})
 
     @property
     def params(self):
@@ -298,21 +319,12 @@ class Elements:
 
 
 @dataclass(frozen=True)
-class AllLinksModalForces:
-    contact: np.ndarray = ds(("N", "L", "M"), "N/kg^0.5", "", "contact modal forces of every "
-                             "link")
-    joints: np.ndarray = ds(("N", "L", "M"), "N/kg^0.5", "", "joint modal forces")
-    gravity: np.ndarray = ds(("N", "L", "M"), "N/kg^0.5", "", "gravity")
-    inertia: np.ndarray = ds(("N", "L", "M"), "N/kg^0.5", "", "rigid-body inertia")
-    centrifugal: np.ndarray = ds(("N", "L", "M"), "N/kg^0.5", "", "centrifugal")
-
-
-@dataclass(frozen=True)
 class AllLinks:
     time: np.ndarray = ds(("N",), "s", "", "the output-step records' times (every link is "
                           "post-processed from those, the forcing of all_links)")
     links: np.ndarray = ds(("L",), "", "", "link numbers", "int")
-    modal_forces: AllLinksModalForces = group()
+    # (the modal forces by origin of every link are not stored since 2026-12-21: 90 MB of
+    # a 3.5 s run; every link's reported stress is every_link/)
     P_dynamic: np.ndarray = ds(("N", "L", "M"), "kg^0.5 m", "", "dynamic modal coordinates "
                                "of every link")
     P_static: np.ndarray = ds(("N", "L", "M"), "kg^0.5 m", "", "static ones")
@@ -389,6 +401,33 @@ class ReferenceRecord:
                                               "Mises stress")
 
 
+def _link_element(unit: str, meaning: str):
+    return ds(("L", "E"), unit, "", meaning)
+
+
+@dataclass(frozen=True)
+class EveryLinkRecord:
+    """Every link's reported stress from its every-step loads (``every_link/`` in
+    postproc.h5; docs/link-stress.md section 19): the corrected route (the dynamic stress)
+    and sigma_qs (the static one), the fatigue of each link's stressed elements."""
+
+    links: np.ndarray = ds(("L",), "", "", "link numbers", "int")
+    names: np.ndarray = ds(("P",), "", "", "named elements", "str")
+    named_peak_dynamic: np.ndarray = ds(("L", "P"), "Pa", "", "peak of the paper's measure "
+                                        "of each named element, dynamic")
+    named_peak_static: np.ndarray = ds(("L", "P"), "Pa", "", "the same, static (sigma_qs)")
+    peak_von_mises_dynamic: np.ndarray = _link_element("Pa", "each element's peak von Mises "
+                                                       "stress, dynamic (single precision "
+                                                       "histories)")
+    peak_von_mises_static: np.ndarray = _link_element("Pa", "the same, static")
+    damage_dynamic: np.ndarray = _link_element("", "Miner's damage over the run, dynamic (0 "
+                                               "outside the stressed elements)")
+    damage_static: np.ndarray = _link_element("", "the same, static")
+    damage_no_cutoff_dynamic: np.ndarray = _link_element("", "Miner's damage without the "
+                                                         "cut-off, dynamic")
+    damage_no_cutoff_static: np.ndarray = _link_element("", "the same, static")
+
+
 @dataclass(frozen=True)
 class PostprocInfo:
     run_id: str = attr("", "run id of the results.h5 this file was computed from", "str")
@@ -423,6 +462,8 @@ class PostprocRecord:
     corrected: CorrectedRecord | None = field(default=None, metadata={"sub_record": True})
     # the full-FE reference (``reference/``, postprocess --reference); None without it
     reference: ReferenceRecord | None = field(default=None, metadata={"sub_record": True})
+    # every link's stresses from every-step loads (``every_link/``); None without them
+    every_link: EveryLinkRecord | None = field(default=None, metadata={"sub_record": True})
 
 
 # --------------------------------------------------------------------------------------------
@@ -608,6 +649,13 @@ Datasets under `flexible/` (ffrf runs only):
 
 {markdown_table(FlexibleRecord)}
 
+Datasets under `every_step_loads/` (every run of this version; link-stress.md section 19):
+every link's load components at every step, `s` the steps (t = 0 ... t_end), `C` the 33
+components (the five loaded sets' forces and moments, then the angular velocity), one
+lzf-compressed series (chunk) per link:
+
+{markdown_table(EveryStepLoads)}
+
 ## postproc.h5
 
 Attributes:
@@ -617,6 +665,11 @@ Attributes:
 Datasets:
 
 {markdown_table(PostprocRecord)}
+
+Datasets under `every_link/` (a run with `every_step_loads/`; link-stress.md section 19):
+every link's reported stress from its every-step loads, `L` the links, `E` the elements:
+
+{markdown_table(EveryLinkRecord)}
 
 Datasets under `fatigue/` (`postprocess --fatigue` only; link-stress.md section 18), `E` the
 elements; damage per history (the run's `fatigue.duration_s` in the summary), S-N curve

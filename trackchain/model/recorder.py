@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from trackchain.io.schema import FlexibleRecord, RunInfo, RunRecord, build, datasets
+from trackchain.io.schema import EveryStepLoads, FlexibleRecord, RunInfo, RunRecord, build, datasets
 from trackchain.kinematics import omega_body, rotation_from_ep
 from trackchain.model.contact.states import ContactForces, application_points
 from trackchain.model.coupling import Runner
@@ -223,3 +223,46 @@ class FlexibleRecorder:
             pick_names=np.array(flex.picks),
             pick_elements=flex.pick_elements, stress_modes_named=flex.stress_named,
             stress_named=named_stresses(flex, q).astype(np.float32))
+
+
+class LoadRecorder:
+    """Every link's compact load components at every step
+    (:func:`trackchain.postproc.every_link.compact_components`: the five loaded sets'
+    body-frame wrenches and the angular velocity, (L, 33, n_steps + 1)), computed at each
+    step from the state, the multipliers of the link joints, the cut forces and the contact
+    forces (compiled, :class:`trackchain.postproc.every_link.CompactSetup`)."""
+
+    def __init__(self, runner: Runner, info: RunInfo, steps: int) -> None:
+        from trackchain.postproc.every_link import COMPACT_NAMES, CompactSetup
+
+        self.rec = Recorder(runner, list(runner.topology.link_bodies))  # its numbering only
+        rec, jd = self.rec, self.rec.joint_data
+        self.setup = CompactSetup.of(info.params, info.link_center_of_mass_m, rec.links,
+                                     rec.bodies, rec.joint_ids, jd["body0"], jd["body1"],
+                                     jd["H0"], jd["H1"], CONTACT_KINDS)
+        if list(rec.link_cols) != list(range(len(rec.links))):
+            raise AssertionError("LoadRecorder: the contact arrays' links out of order")
+        self.names = COMPACT_NAMES
+        self.brows, self.ae_index = rec.rows.astype(np.int64), rec.ae_index.astype(np.int64)
+        self.out = np.zeros((len(rec.links), len(COMPACT_NAMES), steps + 1))
+        self.t: list[float] = []
+
+    def record(self, t: float, coords: tuple, cf: ContactForces) -> None:
+        """Record the state labelled ``t`` s with the contact forces ``cf`` of the step
+        that ended at it (as :meth:`Recorder.record`)."""
+        import exudyn as exu
+
+        r = self.rec.r
+        mbs, out = r.mbs, exu.OutputVariableType
+        ae = np.asarray(mbs.systemData.GetAECoordinates(exu.ConfigurationType.Current))
+        cut = np.array([[mbs.GetObjectOutput(o, out.Force) for o in r.veh.cut_joints[s]]
+                        for s in SIDES])
+        self.setup.step(coords[0], coords[1], self.brows, ae, self.ae_index, cut,
+                        cf.per_kind, cf.moments, self.out[:, :, len(self.t)])
+        self.t.append(t)
+
+    def to_record(self) -> EveryStepLoads:
+        n = len(self.t)
+        return EveryStepLoads(time=np.array(self.t, float),
+                              link_number=np.array(self.rec.links, int),
+                              names=np.array(self.names), components=self.out[..., :n])

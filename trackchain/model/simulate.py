@@ -19,7 +19,7 @@ import trackchain
 from trackchain.io.schema import RunInfo, RunRecord
 from trackchain.model.assembly import exudyn_version, set_drive
 from trackchain.model.coupling import Runner
-from trackchain.model.recorder import FlexibleRecorder, Recorder
+from trackchain.model.recorder import FlexibleRecorder, LoadRecorder, Recorder
 from trackchain.model.solver import StopRequest, simulation_settings, solve, stop_on_signals
 from trackchain.params import Params, with_changes
 
@@ -134,6 +134,13 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
     if perturbation is not None:
         perturb_initial_state(r, perturbation)
     rec = Recorder(r)
+    props = r.veh.link_props
+    info = RunInfo(run_id=uuid.uuid4().hex, completed=False, message="",
+                   trackchain_version=trackchain.__version__, exudyn_version=exudyn_version(),
+                   links=r.veh.links_model, dt=h, output_dt=sim.output_dt, link_mass_kg=props.mass,
+                   link_center_of_mass_m=props.center_of_mass, link_inertia_kgm2=props.inertia,
+                   params=params)
+    loads = LoadRecorder(r, info, steps)  # every link's load components, every step
     chosen = r.topology.parse_links(sim.record_links, "simulation.record_links")
     every = Recorder(r, chosen) if chosen else None  # the analysed links, every step
     flex = FlexibleRecorder(r) if r.flex_links else None  # modal coordinates, every step
@@ -152,6 +159,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
         t1 = time.perf_counter()
         if every is not None:
             every.record(k * h, coords, r.applied, None)
+        loads.record(k * h, coords, r.applied)
         if flex is not None:
             flex.record(k * h)
         r.timing["record"] += t1 - t0
@@ -207,12 +215,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
     if bar is not None:
         bar.update(state["done"] - bar.n)
         bar.close()
-    props = r.veh.link_props
-    info = RunInfo(run_id=uuid.uuid4().hex, completed=ok, message=message,
-                   trackchain_version=trackchain.__version__, exudyn_version=exudyn_version(),
-                   links=r.veh.links_model, dt=h, output_dt=sim.output_dt, link_mass_kg=props.mass,
-                   link_center_of_mass_m=props.center_of_mass, link_inertia_kgm2=props.inertia,
-                   params=params)
+    info = dataclasses.replace(info, completed=ok, message=message)
     t1 = time.perf_counter()  # the records' derived datasets count as recording time
     record = rec.to_record(info)
     t2 = time.perf_counter()
@@ -220,6 +223,7 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
         record = dataclasses.replace(record, every_step=every.to_record(info))
     if flex is not None:
         record = dataclasses.replace(record, flexible=flex.to_record())
+    record = dataclasses.replace(record, every_step_loads=loads.to_record())
     t3 = time.perf_counter()
     r.timing["record"] += t2 - t1
     r.timing["every_step"] += t3 - t2

@@ -181,17 +181,27 @@ def modal_element_damage(P: np.ndarray, stress_modes: np.ndarray, sn: Fatigue,
                          ) -> ElementDamage:
     """:func:`element_damage` of the histories sigma(t) = sum_k P_k(t) sigma_k of every
     element, from modal coordinates P (n_steps, K) and stress modes (K, ne, 6), built
-    ``chunk`` elements at a time (default: about ``CHUNK_VALUES`` stresses)."""
+    ``chunk`` elements at a time (default: about ``CHUNK_VALUES`` stresses), counted by the
+    compiled kernel (:func:`trackchain.postproc.kernels.element_peaks_and_damage`, the same
+    count as :func:`element_damage`'s ``rainflow`` package to round-off)."""
+    from trackchain.postproc.kernels import element_peaks_and_damage
+
     P = np.asarray(P, dtype=float)
     K, ne, _ = stress_modes.shape
     if P.ndim != 2 or P.shape[1] != K:
         raise ValueError(f"P: shape {P.shape}, expected (n_steps, {K})")
+    if measure is not None and measure not in FATIGUE_MEASURES:
+        raise ParameterError(f"measure = {measure!r}: must be one of "
+                             f"{', '.join(FATIGUE_MEASURES)}")
     chunk = chunk or max(1, CHUNK_VALUES // (6 * max(len(P), 1)))
     out = _empty(ne)
+    PT = np.ascontiguousarray(P.T)
     for e0 in range(0, ne, chunk):
         sm = stress_modes[:, e0:e0 + chunk]
-        s = (P @ sm.reshape(K, -1)).reshape(len(P), sm.shape[1], 6)
-        _columns_damage(signed_measure(s, measure or sn.measure), sn, out, e0)
+        _, res = element_peaks_and_damage(sm.reshape(K, -1).T @ PT, sn, measure)
+        for j, a in enumerate((out.damage, out.damage_no_cutoff, out.peak_amplitude,
+                               out.damaging_cycles)):
+            a[e0:e0 + sm.shape[1]] = res[:, j]
     return out
 
 

@@ -52,3 +52,37 @@ def draw_ensemble(rankings: Sequence[dict], path: str | Path, title: str,
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return save_figure(fig, path)
+
+
+def draw_distributions(members: Sequence[dict], path: str | Path, title: str,
+                       reference_link: int = 50) -> Path:
+    """Per named element (columns) the dynamic/static ratio (top) and the peak dynamic
+    stress (bottom) of every link, a box (full range) per run (``members``: runs with their
+    :func:`trackchain.postproc.ensemble.member_values` under ``values``, failed runs left
+    out) and one of all runs pooled, the reference link's value in each run starred."""
+    used = [m for m in members if m.get("values")]
+    names = list(used[0]["values"]["named"])
+    links = used[0]["values"]["links"]
+    ref = links.index(reference_link) if reference_link in links else None
+    rows = (("ratio", 1.0, "dynamic / static peak (every link)"),
+            ("dynamic_Pa", 1e-6, "peak dynamic stress (every link) [MPa]"))
+    fig, axes = plt.subplots(2, len(names), figsize=(4.6 * len(names), 7.6), squeeze=False)
+    for r, (quantity, scale, ylabel) in enumerate(rows):
+        for ax, name in zip(axes[r], names):
+            data = [scale * np.asarray(m["values"]["named"][name][quantity]) for m in used]
+            ax.boxplot(data + [np.concatenate(data)], whis=(0, 100), widths=0.6)
+            if ref is not None:
+                ax.plot(np.arange(1, len(data) + 1), [d[ref] for d in data], "r*", ms=9,
+                        label=f"link {reference_link}")
+            if quantity == "ratio":
+                ax.axhline(1.0, color="k", lw=0.6, ls="--")
+            ax.set_xticks(np.arange(1, len(data) + 2),
+                          [f"seed {m['seed']}" for m in used] + ["all"], rotation=45,
+                          fontsize=8)
+            ax.set_title(name.replace("element_", "element ").replace("_", " "), fontsize=9)
+            ax.set_ylabel(ylabel, fontsize=9)
+            ax.grid(axis="y", lw=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    return save_figure(fig, path)
