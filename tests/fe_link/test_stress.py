@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from trackchain.fe_link.stress import max_shear, principal_stresses, von_mises
@@ -39,6 +39,8 @@ def _rotation(angles):
 @settings(max_examples=50)
 @given(st.lists(st.floats(-1e8, 1e8), min_size=6, max_size=6),
        st.lists(st.floats(-3.2, 3.2), min_size=3, max_size=3))
+@example([0.0, 0.0, 0.0, 0.0, 4.0, 0.0], [0.0, 0.0, 7.387600227880292e-162])  # 2026-12-21:
+# LAPACK gave +-4.011 for this pure shear turned by 7e-162 (a 3e-161 component)
 def test_measures_are_invariant_under_rotation(s, angles):
     s = np.array(s)
     T = np.array([[s[0], s[3], s[5]], [s[3], s[1], s[4]], [s[5], s[4], s[2]]])

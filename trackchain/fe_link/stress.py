@@ -46,8 +46,14 @@ def von_mises(s: np.ndarray) -> np.ndarray:
 
 
 def principal_stresses(s: np.ndarray) -> np.ndarray:
-    """Principal stresses (..., 3), Pa, sorted sigma1 >= sigma2 >= sigma3."""
-    return np.linalg.eigvalsh(_tensor(s))[..., ::-1]
+    """Principal stresses (..., 3), Pa, sorted sigma1 >= sigma2 >= sigma3. Components below
+    1e-30 of the tensor's largest are set to zero first: they move no eigenvalue by more
+    than that (Weyl), and LAPACK's symmetric solver returned +-4.011 for a pure shear of 4
+    with a 3e-161 component (numpy 2, OpenBLAS; found by tests/fe_link/test_stress.py)."""
+    T = _tensor(s)
+    big = np.abs(T).max(axis=(-2, -1), keepdims=True)
+    T = np.where(np.abs(T) <= 1e-30 * big, 0.0, T)
+    return np.linalg.eigvalsh(T)[..., ::-1]
 
 
 def max_shear(s: np.ndarray) -> np.ndarray:

@@ -119,7 +119,8 @@ def ensemble_summary(members: list[dict], reference_link: int = 50) -> dict:
         max(m["values"]["ranking"]["largest_wheel_kind"].items(), key=lambda kv: kv[1])[0]
         for m in used]
     forces = {}
-    for kind in ("sprocket", "idler", "rollers", "ground"):
+    for kind in (k for k in ("sprocket", "idler", "rollers", "ground")
+                 if all(k in m["values"]["ranking"].get("per_kind", {}) for m in used)):
         per_run = [m["values"]["ranking"]["per_kind"][kind]["median_N"] for m in used]
         own = [m["values"]["ranking"].get("reference_link", {}).get("peak_N", {}).get(kind)
                for m in used]
