@@ -107,7 +107,8 @@ def stress_ensemble(params: Params, runs: int, workers: int = 2, scheduler: str 
     members = Members(params, range(runs), workers, scheduler, size).gather()
     wall = [m["wall_s"] for m in members if m["completed"]]
     out = ensemble_summary(members, params.track.reference_link)
-    out["convergence"] = {q: median_convergence(members, sizes, q)
+    out["convergence"] = {q: median_convergence(members, sizes, q,
+                                                params.track.reference_link)
                           for q in ("ratio", "dynamic_Pa")}
     out["cost_per_run_s"] = {"median": float(sorted(wall)[len(wall) // 2]) if wall else None,
                              "workers": workers, "wall_s": time.perf_counter() - t0}

@@ -17,9 +17,8 @@ import numpy as np
 from trackchain.fe_link.stress import paper_measure
 from trackchain.io.schema import RunRecord
 from trackchain.postproc import link_stress as ls
-from trackchain.postproc.every_link import expand, spread
+from trackchain.postproc.every_link import expand, named_histories, spread
 from trackchain.postproc.kernels import element_peaks_and_damage
-from trackchain.postproc.modal_response import duhamel_recursive
 from trackchain.topology import CHASSIS
 
 
@@ -27,13 +26,9 @@ def named_results(model: ls.LinkStressModel, c: np.ndarray, dt: float, load: str
                   picks: dict[str, int], sn=None) -> dict:
     """The named elements' peaks of the paper's measure (P,) Pa, dynamic (corrected) and
     static (sigma_qs), and with an S-N curve their Miner damage (P,), from the load
-    components c (n_t, 39); the same stresses as :func:`every_link.link_results`'s named
-    ones (double precision)."""
-    Q = c @ model.W.T
-    P, _ = duhamel_recursive(dt, Q, model.omega, model.zeta, load=load)
-    idx = list(picks.values())
-    sta = np.einsum("tm,mei->tei", c, model.basis.stresses[:, idx])
-    dyn = sta + np.einsum("tm,mei->tei", P - Q / model.omega**2, model.stress_modes[:, idx])
+    components c (n_t, 39) (:func:`every_link.named_histories`, as
+    :func:`every_link.link_results`)."""
+    _, dyn, sta = named_histories(model, c, dt, load, picks)
     out = {"dynamic": np.array([paper_measure(k)(dyn[:, j]).max() for j, k in
                                 enumerate(picks)]),
            "static": np.array([paper_measure(k)(sta[:, j]).max() for j, k in
@@ -135,8 +130,8 @@ def ensemble_summary(members: list[dict], reference_link: int = 50) -> dict:
     return out
 
 
-def median_convergence(members: list[dict], sizes=(4, 8, 16), quantity: str = "ratio"
-                       ) -> dict:
+def median_convergence(members: list[dict], sizes=(4, 8, 16), quantity: str = "ratio",
+                       reference_link: int = 50) -> dict:
     """How the ensemble's medians move with its size: for each size n (of the completed
     runs, in seed order) the median over the first n runs of the per-run median over the
     links and of the reference link's value, per named element, and the largest relative
@@ -144,7 +139,7 @@ def median_convergence(members: list[dict], sizes=(4, 8, 16), quantity: str = "r
     used = [m for m in members if m.get("completed") and m.get("values")]
     out = {"sizes": [n for n in sizes if n <= len(used)], "named": {}}
     links = used[0]["values"]["links"] if used else []
-    ref = links.index(50) if 50 in links else None
+    ref = links.index(reference_link) if reference_link in links else None
     for name in (used[0]["values"]["named"] if used else {}):
         arr = np.array([m["values"]["named"][name][quantity] for m in used])
         rows = {}

@@ -185,6 +185,19 @@ class LinkResults:
     fatigue_static: np.ndarray | None
 
 
+def named_histories(model: ls.LinkStressModel, c: np.ndarray, dt: float, load: str,
+                    picks: dict[str, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The corrected route's dynamic coefficients X = P - Q / w^2 (n_t, n) and the named
+    elements' stresses (n_t, P, 6) Pa, dynamic (corrected) and static (sigma_qs), in double
+    precision, for load components c (n_t, 39) at steps dt s."""
+    Q = c @ model.W.T
+    P, _ = duhamel_recursive(dt, Q, model.omega, model.zeta, load=load)
+    X = P - Q / model.omega**2  # the dynamic part's coefficients (mode acceleration)
+    idx = list(picks.values())
+    sta = np.einsum("tm,mei->tei", c, model.basis.stresses[:, idx])
+    return X, sta + np.einsum("tm,mei->tei", X, model.stress_modes[:, idx]), sta
+
+
 def link_results(model: ls.LinkStressModel, c: np.ndarray, dt: float, load: str,
                  picks: dict[str, int], sn: Fatigue | None = None, dtype=None,
                  work: dict | None = None) -> LinkResults:
@@ -193,13 +206,8 @@ def link_results(model: ls.LinkStressModel, c: np.ndarray, dt: float, load: str,
     the same stresses as ``link_stress.route_stress(model, 'corrected' | 'quasi_static')``,
     every element's history built :func:`element_chunk` elements at a time in ``dtype``
     (default ``ELEMENT_DTYPE``) in the buffers of ``work`` (a dict kept between links)."""
-    Q = c @ model.W.T
-    P, _ = duhamel_recursive(dt, Q, model.omega, model.zeta, load=load)
-    X = P - Q / model.omega**2  # the dynamic part's coefficients (mode acceleration)
+    X, dyn_named, sta_named = named_histories(model, c, dt, load, picks)
     S_st, S_dy = model.basis.stresses, model.stress_modes  # (39, E, 6), (n, E, 6)
-    idx = list(picks.values())
-    sta_named = np.einsum("tm,mei->tei", c, S_st[:, idx])
-    dyn_named = sta_named + np.einsum("tm,mei->tei", X, S_dy[:, idx])
     measure = [paper_measure(k) for k in picks]
     named_d = np.array([m(dyn_named[:, j]).max() for j, m in enumerate(measure)])
     named_s = np.array([m(sta_named[:, j]).max() for j, m in enumerate(measure)])
