@@ -5,8 +5,8 @@ JSON file (the others kept).
 
 fe_link: per mesh resolution, meshing, assembling K and M and the free-free modes.
 vehicle: wall seconds per simulated second by part, and the step halving.
-flexible, floor, contact_backends, tolerance, coupling, postproc, every_link: see their
-modules.
+flexible, floor, contact_backends, tolerance, coupling, postproc, every_link, pins: see
+their modules.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from trackchain.app.bench.coupling import bench_coupling
 from trackchain.app.bench.fe_link import bench_fe_link
 from trackchain.app.bench.flexible import bench_flexible
 from trackchain.app.bench.floor import bench_floor
+from trackchain.app.bench.pins import bench_pins
 from trackchain.app.bench.postproc import bench_every_link, bench_postproc
 from trackchain.app.bench.tolerance import bench_tolerance
 from trackchain.app.bench.vehicle import bench_vehicle
@@ -67,6 +68,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--every-link-steps", type=int, default=0,
                     help="steps of the every-link stress benchmark (0: skip; 14001 = the "
                     "paper run)")
+    ap.add_argument("--pins-t-end", type=float, default=0.0,
+                    help="simulated seconds of the bushing / revolute pins comparison (0: "
+                    "skip it; 3.5 = the paper run)")
+    ap.add_argument("--pins-repeat", type=int, default=2, help="pairs of the pins comparison "
+                    "(revolute, bushing, bushing, revolute, ...)")
     args = ap.parse_args(argv)
     path = Path(args.out)
     data = json.loads(path.read_text()) if path.is_file() else {}
@@ -100,6 +106,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.every_link_steps > 0:
         data["every_link"] = bench_every_link(args.every_link_steps)
         print(json.dumps(data["every_link"], indent=2))
+    if args.pins_t_end > 0:
+        data["pins"] = bench_pins(args.pins_t_end, args.pins_repeat)
+        print(json.dumps(data["pins"], indent=2))
     data["final_configuration"] = final_configuration(data)
     write_json(path, data)
     return 0

@@ -83,3 +83,22 @@ def test_chain_neighbours_and_recorded_joints_stop_at_the_cut():
     assert PAPER.chain_neighbours([23, 64]) == [23, 24, 63, 64]  # not across the cut
     assert PAPER.recorded_joints([23, 64]) == [23, 63]  # the cut joint is not a joint
     assert PAPER.recorded_joints([49, 50, 51]) == [48, 49, 50, 51]
+
+
+def test_bushing_pins_make_the_cut_a_joint_like_the_others():
+    """With bushing pins (``ring``) each chain is a ring of 42 joints: joint k holds link k
+    and the next link, the cut is joint ``last`` (64, 106) between the last and the first
+    link, and nothing is left to a cut element (docs/model.md "Compliant pins")."""
+    ring = Topology(7, 42, ring=True)
+    for side, (first, last) in {"right": (23, 64), "left": (65, 106)}.items():
+        assert ring.link_joints(side) == list(range(first, last + 1))
+        assert ring.joint_bodies(last) == (last, first)
+        assert ring.rear_joint(first) == last and ring.front_joint(last) == last
+        assert PAPER.rear_joint(first) is None and PAPER.front_joint(last) is None
+        assert ring.pin_joints(first) == (f"joint {last}", f"joint {first}")
+        assert ring.next_link(last) == first
+    assert len(ring.joints) == 20 + 84 and len(PAPER.joints) == 20 + 82
+    assert ring.chain_neighbours([23]) == [23, 24, 64]
+    assert PAPER.chain_neighbours([23]) == [23, 24]
+    assert ring.recorded_joints([23]) == [23, 64]
+    assert PAPER.recorded_joints([23]) == [23]

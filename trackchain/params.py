@@ -426,6 +426,54 @@ class CutJoint:
         _check_positive_fields(self, "cut_joint")
 
 
+PIN_MODELS = ("revolute", "bushing")
+
+
+@dataclass(frozen=True)
+class Pins:
+    """The track pins' model (beyond the paper): ``revolute`` (the paper's ideal revolute
+    joints, Lagrange multipliers, the chains closed by the compliant cut joint) or
+    ``bushing`` (every pin, the cut included, a rubber bushing: a six-component linear
+    spring-damper in the pin frame, docs/model.md "Compliant pins"). Stiffness N/m and
+    N m/rad, damping N s/m and N m s/rad: radial (the pin frame's x and y, normal to the pin
+    axis), axial (along it), tilt (about x and y) and torsion (about the pin axis, exact for
+    any angle; 0 leaves the hinge free). Read only with ``model = "bushing"``."""
+
+    model: str
+    radial_stiffness: float
+    axial_stiffness: float
+    tilt_stiffness: float
+    torsion_stiffness: float
+    radial_damping: float
+    axial_damping: float
+    tilt_damping: float
+    torsion_damping: float
+
+    def __post_init__(self) -> None:
+        _require(self.model in PIN_MODELS, f"pins.model = {self.model!r}: must be one of "
+                 f"{', '.join(PIN_MODELS)}")
+        for name in ("radial_stiffness", "axial_stiffness", "tilt_stiffness"):
+            _in_range(f"pins.{name}", getattr(self, name), 0.0, 1e12, open_lo=True)
+        _in_range("pins.torsion_stiffness", self.torsion_stiffness, 0.0, 1e12)
+        for name in ("radial_damping", "axial_damping", "tilt_damping", "torsion_damping"):
+            _in_range(f"pins.{name}", getattr(self, name), 0.0, 1e10)
+
+    @property
+    def bushing(self) -> bool:
+        """True when the pins are bushings."""
+        return self.model == "bushing"
+
+    def stiffness_diagonal(self) -> tuple[float, ...]:
+        """The bushing's six stiffnesses in the pin frame [x, y, z, rx, ry, rz]."""
+        r, t = self.radial_stiffness, self.tilt_stiffness
+        return (r, r, self.axial_stiffness, t, t, self.torsion_stiffness)
+
+    def damping_diagonal(self) -> tuple[float, ...]:
+        """The bushing's six dampings in the pin frame [x, y, z, rx, ry, rz]."""
+        r, t = self.radial_damping, self.tilt_damping
+        return (r, r, self.axial_damping, t, t, self.torsion_damping)
+
+
 @dataclass(frozen=True)
 class Drive:
     """Sprocket speed relative to the chassis, rad/s, reached by a smooth ramp (0: a step)."""
@@ -625,6 +673,7 @@ class Params:
     carrier: Carrier
     contact: Contact
     cut_joint: CutJoint
+    pins: Pins
     drive: Drive
     simulation: Simulation
     links: Links
@@ -656,6 +705,19 @@ class Params:
                      f"case.bump.height = {self.case.bump.height!r}: a bump higher than the "
                      f"lower rollers can climb; must lie in (0, {r:g}) m (rollers.radius: a "
                      "wheel cannot roll over an obstacle as high as its radius)")
+
+    def unused_reason(self, dotted: str) -> str | None:
+        """Why parameter ``dotted`` (``pins.tilt_stiffness``) has no effect on a run of
+        these parameters, or None: the bushing values with revolute pins, the cut joint's
+        with bushing pins (the cut is a bushing)."""
+        table, _, key = dotted.partition(".")
+        if table == "pins" and key != "model" and not self.pins.bushing:
+            return (f"{dotted} is not used with pins.model = 'revolute' (the bushing's "
+                    "values; set pins.model = 'bushing' with it)")
+        if table == "cut_joint" and self.pins.bushing:
+            return (f"{dotted} is not used with pins.model = 'bushing' (the cut is a bushing "
+                    "like every pin: vary the pins.* values)")
+        return None
 
     def sprocket_speeds(self) -> dict[str, float]:
         """The case's sprocket speed per side (rad/s, positive drives forward) after the ramp."""
@@ -734,8 +796,8 @@ POSTPROC_TABLES = ("fatigue",)  # tables read by the post-processor only, not by
 # tables and keys a stored parameter set may lack because it was written before they existed,
 # with what that older run did: no [case] was the forward case, no [tensioner] a fixed idler
 # (the packaged defaults), no contact_backend the numpy contact, no contact_coupling the
-# lagged one
-LATER_TABLES = ("case", "tensioner", *POSTPROC_TABLES)
+# lagged one, no [pins] the paper's revolute pins
+LATER_TABLES = ("case", "tensioner", "pins", *POSTPROC_TABLES)
 LATER_KEYS = {("simulation", "contact_backend"): "numpy",
               ("simulation", "contact_coupling"): "lagged", ("links", "contact_gaps"): "frame"}
 

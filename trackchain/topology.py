@@ -8,8 +8,10 @@ the left chain's. With W = 10 and L = 42: right wheels 3-12, left wheels 13-22, 
 
 Joints: wheel joint b holds wheel b on the chassis; link joint k holds links k and k + 1 of one
 chain (k from the chain's first link to its last but one); each chain is closed between its
-last and first link by a compliant cut joint. Every output that names a body, link or joint
-uses these numbers.
+last and first link by a compliant cut joint. With bushing pins (``ring``) every pin is a
+joint alike: joint k holds link k and the next link along the chain, the last link's joint
+(numbered as that link) the first link: the cut is joint ``last``. Every output that names
+a body, link or joint uses these numbers.
 """
 
 from __future__ import annotations
@@ -31,11 +33,12 @@ class Topology:
 
     n_rollers: int
     links_per_chain: int
+    ring: bool = False  # bushing pins: the cut is a link joint like the others
 
     @classmethod
     def of(cls, params) -> Topology:
         """The topology of a parameter set (:class:`trackchain.params.Params`)."""
-        return cls(params.rollers.count, params.track.links_per_chain)
+        return cls(params.rollers.count, params.track.links_per_chain, params.pins.bushing)
 
     @property
     def wheels_per_side(self) -> int:
@@ -89,8 +92,28 @@ class Topology:
         return 2 + 2 * self.wheels_per_side + 2 * self.links_per_chain
 
     def link_joints(self, side: str) -> list[int]:
-        """Link joint numbers of one chain: joint k between links k and k + 1."""
-        return self.links(side)[:-1]
+        """Link joint numbers of one chain: joint k between links k and k + 1 (with
+        ``ring`` also the cut, joint ``last``, between the last and the first link)."""
+        return self.links(side) if self.ring else self.links(side)[:-1]
+
+    def next_link(self, link: int) -> int:
+        """The link after ``link`` along its chain (the first after the last)."""
+        chain = self.links(self.side_of_link(link))
+        return chain[(chain.index(link) + 1) % len(chain)]
+
+    def rear_joint(self, link: int) -> int | None:
+        """The joint at a link's rear pin (link's body 1), None for the cut joint of the
+        revolute pins (the chain's first link)."""
+        chain = self.links(self.side_of_link(link))
+        if link == chain[0]:
+            return chain[-1] if self.ring else None
+        return link - 1
+
+    def front_joint(self, link: int) -> int | None:
+        """The joint at a link's front pin (link's body 0), None for the cut joint of the
+        revolute pins (the chain's last link)."""
+        return None if (link == self.links(self.side_of_link(link))[-1]
+                        and not self.ring) else link
 
     @cached_property
     def joints(self) -> list[int]:
@@ -104,7 +127,7 @@ class Topology:
         if joint in self.wheel_bodies:
             return CHASSIS, joint
         if joint in self.link_joints("right") or joint in self.link_joints("left"):
-            return joint, joint + 1
+            return joint, self.next_link(joint)
         raise KeyError(f"joint {joint} does not exist")
 
     def cut_joint(self, side: str) -> tuple[int, int]:
@@ -122,10 +145,10 @@ class Topology:
         """Names of what holds a link's rear and front pins: ``joint k-1`` and ``joint k``,
         or the side's cut joint at the chain's first and last link."""
         side = self.side_of_link(link)
-        last, first = self.cut_joint(side)
         cut = f"the {side} cut joint"
-        return (cut if link == first else f"joint {link - 1}",
-                cut if link == last else f"joint {link}")
+        rear, front = self.rear_joint(link), self.front_joint(link)
+        return (cut if rear is None else f"joint {rear}",
+                cut if front is None else f"joint {front}")
 
     def parse_links(self, text: str, name: str = "links") -> list[int]:
         """Link numbers of a LINKS text: numbers and ranges ``45-55,60``, ``all``, or ``""``
@@ -151,18 +174,19 @@ class Topology:
         return sorted(out)
 
     def chain_neighbours(self, links: list[int]) -> list[int]:
-        """``links`` with their neighbours along their chains (not across a cut), ascending."""
+        """``links`` with their neighbours along their chains (across the cut only with
+        ``ring``, where it is a joint), ascending."""
         out = set(links)
         for k in links:
-            chain = self.links(self.side_of_link(k))
-            i = chain.index(k)
-            out.update(chain[max(i - 1, 0): i + 2])
+            out.update(j for j in (self.rear_joint(k), self.front_joint(k)) if j is not None)
+            if self.front_joint(k) is not None:
+                out.add(self.next_link(k))
         return sorted(out)
 
     def recorded_joints(self, links: list[int]) -> list[int]:
         """The link joints at the pins of ``links`` (joint order), recorded with them."""
-        return [j for j in self.joints if j in self.link_bodies and (j in links
-                                                                     or j + 1 in links)]
+        return [j for j in self.joints if j in self.link_bodies and (
+            j in links or self.next_link(j) in links)]
 
     def link_range(self) -> str:
         """The allowed link numbers as text, e.g. ``[23, 106]``."""

@@ -32,7 +32,22 @@ def test_info_ffrf_counts(capsys):
     assert c["dof"] == 120 + 242
 
 
+def test_info_bushing_counts(capsys):
+    """docs/cli.md: with bushing pins the wheels' 20 revolute joints (5 equations each)
+    remain and the 84 pins are connectors; a bushing on flexible links (a bore marker) too."""
+    assert main(["info", "--json", "--pins", "bushing"]) == 0
+    c = json.loads(capsys.readouterr().out)
+    for key, value in {"pins": "bushing", "revolute_joints": 20, "pin_bushings": 84,
+                       "cut_joints": 0, "constraint_equations": 100, "dof": 530,
+                       "dof_driven": 528, "algebraic_coordinates": 207}.items():
+        assert c[key] == value, key
+    assert main(["info", "--json", "--pins", "bushing", "--flexible", "45-55"]) == 0
+    c = json.loads(capsys.readouterr().out)
+    assert (c["pin_bushings"], c["dof"]) == (84, 530 + 242)
+
+
 @pytest.mark.parametrize("argv, message", [
+    (["--pins", "spherical"], "invalid choice"),
     (["--flexible", "200"], "links.flexible = '200'"),
     (["--flexible", "55-45"], "links.flexible = '55-45'"),
     (["--flexible", ""], "links.flexible = ''"),
@@ -40,7 +55,7 @@ def test_info_ffrf_counts(capsys):
     (["--links", "lumped"], "invalid choice"),
 ])
 def test_info_refuses_bad_flexible_links(capsys, argv, message):
-    with pytest.raises(SystemExit) if "lumped" in argv else _no_raise():
+    with pytest.raises(SystemExit) if {"lumped", "spherical"} & set(argv) else _no_raise():
         assert main(["info", *argv]) == 2
     assert message in capsys.readouterr().err
 

@@ -129,3 +129,20 @@ def test_report_counts_and_renderings_agree():
     assert md.count("**agrees**") == c["agrees"] and md.count("**differs**") == c["differs"]
     assert page.count("<tr class='agrees'>") == c["agrees"]
     assert c["agrees"] >= 5 + 10 + 3  # counts, Table I, speed / t95 / acceleration
+
+
+def test_counts_table_with_bushing_pins_reports_what_differs_by_design():
+    """With bushing pins the joint counts differ from the paper's on purpose: reported, not
+    'differs', with the reason; the bodies still agree."""
+    from trackchain.app.report import counts_table
+
+    counts = {"pins": "bushing", "bodies": 106, "revolute_joints": 20, "pin_bushings": 84,
+              "constraint_equations": 100, "ground_constraints": 6, "dof": 530}
+    t = counts_table(counts, PAPER["vehicle"])
+    verdict = {r.quantity: r.verdict for r in t.rows}
+    assert verdict["bodies"] == "agrees" and verdict["ground constraints"] == "agrees"
+    for q in ("revolute joints", "joint constraint equations", "degrees of freedom",
+              "pin bushings"):
+        assert verdict[q] == "reported", q
+    assert "differs" not in verdict.values()
+    assert next(r for r in t.rows if r.quantity == "revolute joints").ours == "20"

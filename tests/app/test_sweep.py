@@ -68,6 +68,13 @@ GRID = '[sweep.grid]\n"drive.speed" = [8.0, 10.0]\n'
      "sweep.runs[1] (run drive.speed=8): the same run folder name as an earlier run"),
     ('[[sweep.runs]]\n"drive.speed" = 10.0\n[[sweep.runs]]\n',
      "sweep.runs[1] (run base): the same parameters as run drive.speed=10"),
+    # a value the pin model does not read (docs/model.md "Compliant pins")
+    ('[sweep.grid]\n"pins.tilt_stiffness" = [300.0, 5e5]\n',
+     "pins.tilt_stiffness is not used with pins.model = 'revolute'"),
+    ('[sweep.set]\n"pins.model" = "bushing"\n[sweep.grid]\n"cut_joint.stiffness" = [1e8, 2e8]\n',
+     "cut_joint.stiffness is not used with pins.model = 'bushing'"),
+    ('[sweep.set]\n"pins.model" = "bushing"\n[sweep.grid]\n"pins.tilt_stiffness" = [-1.0]\n',
+     "pins.tilt_stiffness = -1.0: must lie in (0, 1e+12]"),
 ])
 def test_a_bad_spec_is_refused_before_any_run(tmp_path, capsys, body, message):
     out = tmp_path / "out"
@@ -90,6 +97,18 @@ def test_bad_options_and_files_exit_2(tmp_path, capsys):
     assert main([str(spec), "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"]) == 2
     assert "not with --scheduler" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_pins_option_sets_every_runs_pin_model(tmp_path):
+    """``--pins bushing`` is ``pins.model`` in ``sweep.set``: the bushing values can then be
+    swept; given both ways it is refused."""
+    spec = write_spec(tmp_path, SHORT + '[sweep.grid]\n"pins.tilt_stiffness" = [300.0, 5e5]\n')
+    s = sw.load_sweep(spec, "bushing")
+    assert [r.params.pins.model for r in s.runs] == ["bushing", "bushing"]
+    assert [r.params.pins.tilt_stiffness for r in s.runs] == [300.0, 5e5]
+    both = write_spec(tmp_path, '[sweep.set]\n"pins.model" = "bushing"\n' + GRID, "b.toml")
+    with pytest.raises(sw.InputError, match="pins = 'revolute': the spec sets pins.model"):
+        sw.load_sweep(both, "revolute")
 
 
 def test_the_spec_resolves_each_run(tmp_path):

@@ -1,8 +1,9 @@
-"""Each link's Newton-Euler equations with the reactions extracted from a saved run.
+"""Each link's Newton-Euler equations with the reactions extracted from a saved run, with
+the paper's revolute pins and with bushing pins.
 
 Reference: m a = F and I alpha + w x I w = M for every rigid link, with its contact loads,
-gravity and the two joint reactions recovered from the multipliers (Eq. 49-54); action and
-reaction between neighbours.
+gravity and the two joint reactions recovered from the multipliers (Eq. 49-54) or, with
+bushings, their law's forces and moments; action and reaction between neighbours.
 """
 
 import numpy as np
@@ -14,10 +15,11 @@ from trackchain.params import load_params
 from trackchain.postproc.equilibrium import link_reactions, newton_euler_residual
 
 
-@pytest.fixture(scope="module")
-def saved(tmp_path_factory):
+@pytest.fixture(scope="module", params=["revolute", "bushing"])
+def saved(tmp_path_factory, request):
     out = tmp_path_factory.mktemp("run")
-    simulate_job(checked_params(load_params(), 0.05, None), out, progress=False)
+    simulate_job(checked_params(load_params(), 0.05, None, pins=request.param), out,
+                 progress=False)
     return read_results(out / "results.h5")
 
 
@@ -107,10 +109,13 @@ def test_chassis_carried_by_its_wheel_joints(saved):
 
 def test_reactions_equal_exudyns_reported_joint_forces(saved):
     """F_c on a joint's first link (body 0), in the joint frame on that link, is Exudyn's
-    ForceLocal (its TorqueLocal is checked out of plane in test_reactions.py)."""
+    ForceLocal (its TorqueLocal is checked out of plane in test_reactions.py); the revolute
+    pins' (a bushing's ForceLocal is its law's f, tests/model/test_bushing.py)."""
     from trackchain.kinematics import rotation_from_ep
     from trackchain.postproc.reactions import joint_loads
 
+    if saved.params.pins.bushing:
+        pytest.skip("the revolute joints' multipliers")
     rows = {b: i for i, b in enumerate(saved.bodies.number)}
     A = rotation_from_ep(saved.bodies.euler_parameters)
     A0 = A[:, [rows[b] for b in saved.joints.body0]]

@@ -31,12 +31,23 @@ def rec():
 
 
 @pytest.fixture(scope="module")
+def rec_bushing():
+    """The same run on bushing pins (the cut a bushing too: joints 64 and 106)."""
+    return run(with_changes(P, pins__model="bushing"), t_end=0.06, progress=False).record
+
+
+@pytest.fixture(scope="module")
 def model():
     fe = build_link(P.link, "paper")
     return ls.stress_model(fe, ls.STRESS_MODES["corrected"]), element_picks(fe)
 
 
-def test_streamed_loads_equal_the_every_step_records_route(rec, model):
+@pytest.mark.parametrize("pins", ["revolute", "bushing"])
+def test_streamed_loads_equal_the_every_step_records_route(pins, request, model):
+    """With bushings the streamed loads and the records' both take the bushings' law from
+    the state (the kernel of tests/model/test_bushing.py, which checks it against Exudyn's
+    applied loads); the rest of the two routes is independent."""
+    rec = request.getfixturevalue("rec" if pins == "revolute" else "rec_bushing")
     loads = rec.every_step_loads
     fe = model[0].fe
     assert loads.components.shape == (84, 33, len(rec.every_step.time))

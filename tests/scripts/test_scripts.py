@@ -338,3 +338,36 @@ def test_ensemble_stress_small(tmp_path):
 def test_ensemble_stress_refuses_bad_sizes(tmp_path, capsys):
     assert load("ensemble_stress").main(["--runs", "0", "--out", str(tmp_path)]) == 2
     assert "ensemble = 0" in capsys.readouterr().err
+
+
+def test_bench_pins_small(tmp_path):
+    """Both pin models timed in one run, with Newton's work; the ratio is of their values."""
+    out = tmp_path / "bench.json"
+    assert load("bench").main(["--meshes", "--pins-t-end", "0.02", "--pins-repeat", "1",
+                               "--out", str(out)]) == 0
+    b = json.loads(out.read_text())["pins"]
+    assert b["order"] == ["revolute", "bushing"]
+    (r,), (s,) = b["runs"]["revolute"], b["runs"]["bushing"]
+    assert r["completed"] and s["completed"] and s["newton_iterations_per_step"] > 0
+    assert b["bushing_over_revolute"]["wall_s_per_simulated_s"] == pytest.approx(
+        s["wall_s_per_simulated_s"] / r["wall_s_per_simulated_s"], abs=2e-3)
+
+
+def test_pins_study_small(tmp_path):
+    """The study's runs and distributions. Reference: neither pin model carries a moment
+    about the pin axis (a revolute joint none, a bushing of zero torsional stiffness and
+    damping none), so the pins' torsion moments are round-off beside their tilt moments."""
+    out = tmp_path / "pins.json"
+    assert load("pins_study").main(["--runs", "1", "--tilts", "", "--t-end", "0.05",
+                                    "--workers", "1", "--out", str(out)]) == 0
+    d = json.loads(out.read_text())
+    assert (tmp_path / "pins.png").stat().st_size > 0
+    assert set(d["configurations"]) == {"forward revolute", "forward bushing",
+                                        "turning revolute", "turning bushing"}
+    for name, c in d["configurations"].items():
+        v = c["members"][0]["values"]
+        assert v["pin_force_N"]["max"] > 1e3, name
+        scale = max(v["pin_tilt_moment_Nm"]["max"], 1e-3 * v["pin_force_N"]["max"])
+        assert v["pin_torsion_moment_Nm"]["max"] < 1e-9 * scale, name
+        dist = c["distribution"]["pin_force_N.max"]
+        assert dist["median"] == dist["min"] == dist["max"] == v["pin_force_N"]["max"]

@@ -36,6 +36,16 @@ def add_progress(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+def add_pins_option(p: argparse.ArgumentParser) -> None:
+    """``--pins``: the track pins' model (``[pins] model``)."""
+    from trackchain.params import PIN_MODELS, load_params
+
+    p.add_argument("--pins", default=None, choices=PIN_MODELS,
+                   help="track pins: the paper's ideal revolute joints, or rubber bushings "
+                   "(six-component spring-dampers, [pins] of the parameter file) (default: "
+                   f"[pins] model, '{load_params().pins.model}' for the paper vehicle)")
+
+
 def add_case_option(p: argparse.ArgumentParser) -> None:
     """``--case``: the manoeuvre of the paper's Section 5 (``[case] name``)."""
     from trackchain.params import CASES

@@ -18,6 +18,7 @@ import trackchain
 from trackchain.app.args import (
     add_case_option,
     add_config,
+    add_pins_option,
     add_progress,
     subparser,
 )
@@ -88,9 +89,11 @@ def format_modes_table(s: dict) -> str:
 
 
 def _vehiclesubparser(sub, name: str, help_: str):
-    """A subcommand with the vehicle's common options (--config, --links, --flexible)."""
+    """A subcommand with the vehicle's common options (--config, --links, --flexible,
+    --pins)."""
     p = subparser(sub, name, help_)
     add_config(p)
+    add_pins_option(p)
     links = load_params().links
     p.add_argument("--links", default=None, choices=("rigid", "ffrf"),
                    help=f"link model: rigid bodies, or ffrf floating-frame flexible bodies "
@@ -114,7 +117,7 @@ def cmd_info(args: argparse.Namespace) -> int:
     from trackchain.model.assembly import build_vehicle, system_counts
 
     params = checked_params(load_params(args.config), None, None, args.links,
-                            flexible=args.flexible)
+                            flexible=args.flexible, pins=args.pins)
     counts = system_counts(build_vehicle(params))
     if args.json:
         print(json.dumps(counts, indent=2))
@@ -152,7 +155,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     from trackchain.model.solver import STOP_SIGNALS
 
     params = checked_params(load_params(args.config), args.t_end, args.dt, args.links,
-                            args.record_links, args.flexible, args.case)
+                            args.record_links, args.flexible, args.case, args.pins)
     out = args.out or default_out("simulate")
     summary = simulate_job(params, out, progress=not args.no_progress, force=args.force)
     print(json.dumps({k: summary[k] for k in ("run_id", "completed", "message", "t_end",
@@ -248,6 +251,7 @@ def _add_reproduce(sub) -> None:
                    "scheduler for the perturbed runs instead of a local cluster")
     p.add_argument("--reference", action="store_true", help="also link 50's full-FE "
                    "reference stress (every mode of the paper mesh; 2-3 min more on 2 cores)")
+    add_pins_option(p)
     add_progress(p)
     p.set_defaults(func=cmd_reproduce)
 
@@ -259,7 +263,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     out = args.out or default_out("reproduce")
     r = reproduce_job(out, quick=args.quick, progress=not args.no_progress, force=args.force,
                       ensemble=args.ensemble, workers=args.workers, scheduler=args.scheduler,
-                      reference=args.reference)
+                      reference=args.reference, pins=args.pins)
     c = r["counts"]
     ens = r["ensemble"]
     runs = "" if ens is None else f"; ensemble: {ens['used']} runs used" + (

@@ -23,16 +23,19 @@ def default_out(command: str) -> Path:
 
 def checked_params(params: Params, t_end: float | None, dt: float | None,
                    links: str | None = None, record_links: str | None = None,
-                   flexible: str | None = None, case: str | None = None) -> Params:
+                   flexible: str | None = None, case: str | None = None,
+                   pins: str | None = None) -> Params:
     """Apply command-line overrides, validated before anything is built. ``links``
     (rigid/ffrf) and ``flexible`` (LINKS) set ``[links] model`` and ``flexible``; ``case``
-    sets ``[case] name``; a
+    sets ``[case] name``; ``pins`` (revolute/bushing) ``[pins] model``; a
     ``flexible`` alone implies ffrf. With ``dt`` the record interval becomes the whole
     multiple of it nearest to ``simulation.output_dt`` that divides t_end; with a ``t_end``
     shorter than that interval, the interval becomes ``t_end``."""
     changes = {}
     if case is not None:
         changes["case__name"] = case
+    if pins is not None:
+        changes["pins__model"] = pins
     if flexible is not None:
         if links == "rigid":
             raise ParameterError(f"flexible = {flexible!r}: needs links = 'ffrf' (got "
@@ -245,11 +248,11 @@ QUICK_T_END = 0.05  # s: `reproduce --quick`, a test of the whole pipeline
 def reproduce_job(out_dir: str | Path, quick: bool = False, progress: bool = True,
                   force: bool = False, link: int = 50, ensemble: int | None = None,
                   workers: int = 1, scheduler: str | None = None,
-                  reference: bool = False) -> dict:
-    """The paper's case in one go: the vehicle's counts, the forward run, its every-step
-    post-processing of ``link`` (with its fatigue damage; with ``reference`` its full-FE
-    reference stress) and of every link, the figures,
-    the link's modes (Table I, Fig. 12-13) and the report (``report.md``, ``report.html``).
+                  reference: bool = False, pins: str | None = None) -> dict:
+    """The paper's case in one go (with ``pins`` the pin model, ``[pins] model``): the
+    vehicle's counts, the forward run, its every-step post-processing of ``link`` (with its
+    fatigue damage; with ``reference`` its full-FE reference stress) and of every link, the
+    figures, the link's modes (Table I, Fig. 12-13) and the report (``report.md``, ``report.html``).
     With ``ensemble`` N > 1 (default ``DEFAULT_RUNS``) N - 1 perturbed runs go beside it on
     a Dask cluster (``workers`` local processes, or ``scheduler``'s), and the report gives
     the chaotic numbers over the N runs (``ensemble.json``). ``quick``: a ``QUICK_T_END`` s
@@ -272,9 +275,7 @@ def reproduce_job(out_dir: str | Path, quick: bool = False, progress: bool = Tru
     runs = check_runs(DEFAULT_RUNS if ensemble is None else ensemble)
     if not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
         raise ParameterError(f"workers = {workers!r}: must be an integer >= 1")
-    params = load_params()
-    if quick:
-        params = checked_params(params, QUICK_T_END, None)
+    params = checked_params(load_params(), QUICK_T_END if quick else None, None, pins=pins)
     out = prepare_run_dir(out_dir, force)  # refused before any work unless --force
     (out / "ensemble.json").unlink(missing_ok=True)
     wall: dict[str, float] = {}

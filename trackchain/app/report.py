@@ -75,6 +75,7 @@ def _verdict(ok: bool) -> str:
 def counts_table(counts: dict, paper: dict) -> Table:
     """Bodies, joints, constraint equations and degrees of freedom (paper Section 2)."""
     t = Table("Model size (paper, Section 2)")
+    bushing = counts.get("pins") == "bushing"
     for label, ours_key, paper_key in (("bodies", "bodies", "bodies"),
                                        ("revolute joints", "revolute_joints",
                                         "revolute_joints"),
@@ -84,8 +85,16 @@ def counts_table(counts: dict, paper: dict) -> Table:
                                         "ground_constraints"),
                                        ("degrees of freedom", "dof", "degrees_of_freedom")):
         o, p = counts[ours_key], paper[paper_key]
+        if bushing and ours_key != "bodies" and ours_key != "ground_constraints":
+            t.rows.append(Row(label, str(p), str(o), f"{o - p:+d}", "reported",
+                              "bushing pins (beyond the paper): the 84 pins are six-component "
+                              "spring-dampers, not joints; the wheels keep theirs"))
+            continue
         t.rows.append(Row(label, str(p), str(o), "" if o == p else f"{o - p:+d}",
                           _verdict(o == p), "read back from the built Exudyn system"))
+    if bushing:
+        t.rows.append(Row("pin bushings", "0", str(counts["pin_bushings"]), "", "reported",
+                          "[pins] model = bushing (docs/model.md, Compliant pins)"))
     t.note = (f"The two prescribed sprocket speeds leave {counts.get('dof_driven', '?')} of "
               "the 120 free; Exudyn's Euler-parameter normalisations "
               f"({counts.get('euler_parameter_constraints', '?')}) are counted apart.")
@@ -463,6 +472,11 @@ def build_report(summary: dict, post: dict | None, modes: dict, counts: dict, pa
              "(1998), reproduced by trackchain. Each row gives the paper's value, ours and the "
              "difference, marked agrees or differs with the reason; rows marked reported go "
              "beyond what the paper states.")
+    if counts.get("pins") == "bushing":
+        intro += (" BUSHING PINS (`--pins bushing`, beyond the paper): every track pin is a "
+                  "rubber bushing, not the paper's ideal revolute joint (docs/model.md, "
+                  "Compliant pins); the vehicle's and the stresses' numbers are those of "
+                  "that model.")
     if quick:
         intro += (f" QUICK RUN ({summary['t_end']:g} s simulated): a test of the pipeline; "
                   "the vehicle's numbers are not the paper case's.")

@@ -214,6 +214,10 @@ def _resolve(base: Params, changes: dict[str, Any], where: str) -> Params:
         node[key] = value
     try:
         params = params_from_dict(data)
+        for dotted in changes:  # a value the run would not read
+            reason = params.unused_reason(dotted)
+            if reason:
+                raise ParameterError(reason)
         build_layout(params)  # a chain that cannot wrap is refused before any run
     except ParameterError as exc:
         raise ParameterError(f"{where}: {exc}") from exc
@@ -232,9 +236,10 @@ def _check_values(values: Any, where: str) -> list[Any]:
     return values
 
 
-def load_sweep(path: str | Path) -> Sweep:
+def load_sweep(path: str | Path, pins: str | None = None) -> Sweep:
     """Read and check the sweep spec ``path``: every run's parameters are built here, so a
-    bad spec is refused (:class:`InputError`, naming the key or parameter) before any run."""
+    bad spec is refused (:class:`InputError`, naming the key or parameter) before any run.
+    ``pins`` (``--pins``): every run's ``pins.model``, as if in ``sweep.set``."""
     spec = Path(path)
     data = read_toml(spec, "spec")
     extra = sorted(set(data) - {"sweep"})
@@ -278,6 +283,11 @@ def load_sweep(path: str | Path) -> Sweep:
 
     names = parameter_names()
     fixed = _flatten(s.get("set", {}), "sweep.set", names)
+    if pins is not None:
+        if "pins.model" in fixed:  # varied in the spec: refused below (fixed and varied)
+            raise InputError(f"pins = {pins!r}: the spec sets pins.model itself; give it in "
+                             "one place")
+        fixed = {**fixed, "pins.model": pins}
 
     if mode == "grid":
         grid = _flatten(s.get("grid", {}), "sweep.grid", names)
@@ -616,6 +626,9 @@ def add_sweep(sub) -> None:
     p.add_argument("--force", action="store_true", help="run every run again, also the "
                    "finished ones, replacing their folders' results")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    from trackchain.app.args import add_pins_option
+
+    add_pins_option(p)
     p.set_defaults(func=cmd_sweep)
 
 
@@ -628,7 +641,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     workers = DEFAULT_WORKERS if args.workers is None else args.workers
     if workers < 1:
         raise InputError(f"workers = {workers}: must be >= 1")
-    sweep = load_sweep(args.spec)
+    sweep = load_sweep(args.spec, args.pins)
     out = Path(args.out) if args.out else Path("results") / f"sweep-{sweep.name}"
     res = run_sweep(sweep, out, args.scheduler, workers, args.force,
                     progress=not args.no_progress)

@@ -29,7 +29,8 @@ COMPRESS_ABOVE = 4096  # values: smaller datasets are stored plainly
 # version 2 (2026-12-16): records labelled with the time of their state (one more record, at
 # t = 0 and t_end), Euler parameters as integrated, a run id; version 1 files are refused.
 # version 3 (2026-12-16): the [links] parameters (flexible links) and the flexible/ group.
-FORMAT_VERSION = 3
+# version 4 (2026-12-21): the [pins] parameters (bushing pins) and joints/force, joints/moment.
+FORMAT_VERSION = 4
 
 
 @dataclass(frozen=True)
@@ -81,8 +82,9 @@ class Bodies:
 
 @dataclass(frozen=True)
 class Joints:
-    number: np.ndarray = ds(("J",), "", "", "revolute joint numbers: the wheel joints, then the "
-                            "link joints of the right and left chains", "int")
+    number: np.ndarray = ds(("J",), "", "", "joint numbers: the wheel joints, then the link "
+                            "joints of the right and left chains (with bushing pins a "
+                            "chain's last link's joint is its cut)", "int")
     body0: np.ndarray = ds(("J",), "", "", "paper number of the joint's body 0 (the force of "
                            "its position multipliers acts on it)", "int")
     body1: np.ndarray = ds(("J",), "", "", "paper number of the joint's body 1", "int")
@@ -92,11 +94,21 @@ class Joints:
     H1: np.ndarray = ds(("J", 3, 3), "", "body 1", "joint frame axes (columns) on body 1")
     multipliers: np.ndarray = ds(("n", "J", 5), "N, N m", "global / joint",
                                  "Exudyn's Lagrange multipliers: [0:3] the force on body 0 "
-                                 "(global), [3:5] those of z0.x1 = 0 and z0.y1 = 0")
+                                 "(global), [3:5] those of z0.x1 = 0 and z0.y1 = 0 (NaN for "
+                                 "a bushing)")
     force_local: np.ndarray = ds(("n", "J", 3), "N", "joint frame on body 0",
-                                 "Exudyn's ForceLocal (the force on body 0)")
-    torque_local: np.ndarray = ds(("n", "J", 3), "", "", "Exudyn's TorqueLocal (the raw "
-                                  "orientation multipliers, not a moment)")
+                                 "Exudyn's ForceLocal (revolute: the force on body 0; "
+                                 "bushing: its law's f, the force on body 0 in joint frame 0)")
+    torque_local: np.ndarray = ds(("n", "J", 3), "", "", "Exudyn's TorqueLocal (revolute: "
+                                  "the raw orientation multipliers, not a moment; bushing: "
+                                  "its law's moment m on body 0 in joint frame 0, N m)")
+    force: np.ndarray = ds(("n", "J", 3), "N", "global", "the joint's force on body 0 "
+                           "(revolute: the position multipliers; bushing: its law's), on "
+                           "body 1 the opposite")
+    moment: np.ndarray = ds(("n", "J", 3), "N m", "global", "the joint's moment on body 0 "
+                            "about body 0's joint point (revolute: reactions.joint_loads of "
+                            "the orientation multipliers; bushing: its law's), on body 1 the "
+                            "opposite about body 1's joint point")
 
 
 @dataclass(frozen=True)

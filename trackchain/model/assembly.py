@@ -323,17 +323,22 @@ def _add_tensioners(veh: Vehicle) -> None:
 
 
 def _add_link_joints(veh: Vehicle) -> None:
-    """Revolute joint k between links k and k+1 at their shared pin (on the bores' markers
-    where a link is flexible: link k's front bore, link k+1's rear bore)."""
+    """Joint k between links k and k+1 at their shared pin (on the bores' markers where a
+    link is flexible: link k's front bore, link k+1's rear bore): a revolute joint, or with
+    ``pins.model = "bushing"`` a bushing (:func:`_add_bushing`), then also at the cut."""
+    top = veh.topology
     for side, z in zip(SIDES, veh.layout.chain_z):
-        for k, b in enumerate(veh.topology.link_joints(side)):
-            pin = veh.layout.pins[k + 1]
-            if b in veh.flexible or b + 1 in veh.flexible:
-                veh.link_joints[b] = _flexible_pin_joint(veh, b, np.array([pin[0], pin[1], z]))
-                continue
-            veh.link_joints[b] = veh.mbs.CreateRevoluteJoint(
-                itemNumbers=[veh.bodies[b], veh.bodies[b + 1]], position=[pin[0], pin[1], z],
-                axis=[0, 0, 1], useGlobalFrame=True, show=False)
+        for k, b in enumerate(top.link_joints(side)):
+            pin = veh.layout.pins[(k + 1) % top.links_per_chain]
+            pin = np.array([pin[0], pin[1], z])
+            if veh.params.pins.bushing:
+                veh.link_joints[b] = _add_bushing(veh, b, pin)
+            elif b in veh.flexible or b + 1 in veh.flexible:
+                veh.link_joints[b] = _flexible_pin_joint(veh, b, pin)
+            else:
+                veh.link_joints[b] = veh.mbs.CreateRevoluteJoint(
+                    itemNumbers=[veh.bodies[b], veh.bodies[b + 1]], position=list(pin),
+                    axis=[0, 0, 1], useGlobalFrame=True, show=False)
 
 
 def _pin_joint_frame() -> np.ndarray:
@@ -344,16 +349,17 @@ def _pin_joint_frame() -> np.ndarray:
     return np.column_stack([-B[:, 2], B[:, 1], B[:, 0]])
 
 
-def _flexible_pin_joint(veh: Vehicle, joint: int, pin: np.ndarray) -> int:
-    """Revolute joint ``joint`` (links joint, joint + 1) at ``pin`` (3,) m global with a
-    flexible link on either side: a bore marker on a flexible link, a body marker on a rigid
-    one; the joint frame that of the rigid joints (axis Z)."""
+def _pin_markers(veh: Vehicle, joint: int, pin: np.ndarray) -> list[int]:
+    """The two joint markers of joint ``joint`` (links joint and the next along the chain)
+    at ``pin`` (3,) m global, their frames the pin joint frame (axis Z) at t = 0: a bore
+    marker on a flexible link (joint's front bore, the next link's rear bore), a body marker
+    on a rigid one."""
     import exudyn as exu
     import exudyn.itemInterface as ei
 
     mbs, AJ = veh.mbs, _pin_joint_frame()
     markers = []
-    for b, bore in ((joint, "front_bore"), (joint + 1, "rear_bore")):
+    for b, bore in ((joint, "front_bore"), (veh.topology.next_link(joint), "rear_bore")):
         A = veh.layout_rotation(b)
         if b in veh.flexible:
             markers.append(bore_marker(mbs, veh.flex, veh.bodies[b], bore, A.T @ AJ)[0])
@@ -364,14 +370,42 @@ def _flexible_pin_joint(veh: Vehicle, joint: int, pin: np.ndarray) -> int:
             markers.append(mbs.AddMarker(ei.MarkerBodyRigid(
                 bodyNumber=veh.bodies[b], localHT=exu.HT(rotation=A.T @ AJ,
                                                           translation=local))))
-    return mbs.AddObject(ei.ObjectJointRevoluteZ(
-        markerNumbers=markers, visualization=ei.VRevoluteJointZ(show=False)))
+    return markers
+
+
+def _flexible_pin_joint(veh: Vehicle, joint: int, pin: np.ndarray) -> int:
+    """Revolute joint ``joint`` (links joint, joint + 1) at ``pin`` (3,) m global with a
+    flexible link on either side (:func:`_pin_markers`)."""
+    import exudyn.itemInterface as ei
+
+    return veh.mbs.AddObject(ei.ObjectJointRevoluteZ(
+        markerNumbers=_pin_markers(veh, joint, pin),
+        visualization=ei.VRevoluteJointZ(show=False)))
+
+
+def _add_bushing(veh: Vehicle, joint: int, pin: np.ndarray) -> int:
+    """Bushing ``joint`` (link joint and the next link) at ``pin`` (3,) m global: Exudyn's
+    ``ObjectConnectorRigidBodySpringDamper`` (its original, not intrinsic, formulation) on
+    the two pin markers (:func:`_pin_markers`, the revolute joints' frames), with the
+    diagonal stiffness and damping of ``[pins]``: the law of docs/model.md "Compliant pins"
+    (displacement and Tait-Bryan xyz angles in marker 0's frame; the angle about the pin
+    axis last, so exact at any angle)."""
+    import exudyn.itemInterface as ei
+
+    p = veh.params.pins
+    return veh.mbs.AddObject(ei.ObjectConnectorRigidBodySpringDamper(
+        markerNumbers=_pin_markers(veh, joint, pin),
+        stiffness=np.diag(p.stiffness_diagonal()), damping=np.diag(p.damping_diagonal()),
+        visualization=ei.VObjectConnectorRigidBodySpringDamper(show=False)))
 
 
 def _add_cut_joints(veh: Vehicle) -> None:
-    """Compliant revolute closing each chain: two spring-dampers at the pin ends."""
+    """Compliant revolute closing each chain: two spring-dampers at the pin ends (none with
+    bushing pins: the cut is a bushing, :func:`_add_link_joints`)."""
     import exudyn.itemInterface as ei
 
+    if veh.params.pins.bushing:
+        return
     cj, mbs = veh.params.cut_joint, veh.mbs
     p = veh.params.link.geometry.pitch
     for side in SIDES:
@@ -462,7 +496,7 @@ def system_counts(veh: Vehicle) -> dict:
     along the chassis X axis), so 2 degrees of freedom more."""
     mbs = veh.mbs
     n_objects = mbs.systemData.NumberOfObjects()
-    revolute, sliding, ground, cut, rigid = 0, 0, 0, 0, 0
+    revolute, sliding, ground, cut, rigid, bushings = 0, 0, 0, 0, 0, 0
     joint_eq = 0
     cut_objs = {int(o) for objs in veh.cut_joints.values() for o in objs}
     for i in range(n_objects):
@@ -476,6 +510,8 @@ def system_counts(veh: Vehicle) -> dict:
         elif t == "JointGeneric":  # a tensioned idler's sliding joint: its free axes'
             sliding += 1  # multipliers are held at zero, not constraint equations
             joint_eq += int(sum(ob["constrainedAxes"]))
+        elif t == "ConnectorRigidBodySpringDamper":
+            bushings += 1
         elif t == "Ground":
             ground += 1
         elif i in cut_objs:
@@ -491,7 +527,9 @@ def system_counts(veh: Vehicle) -> dict:
                   for fb in veh.flexible.values())
     return {
         "bodies": n_bodies,
+        "pins": veh.params.pins.model,
         "revolute_joints": revolute,
+        "pin_bushings": bushings,
         "tensioner": veh.params.tensioner.enabled,
         "idler_sliding_joints": sliding,
         "cut_joints": len(veh.cut_joints),

@@ -37,6 +37,21 @@ def sliding_joint_multipliers(lam: np.ndarray, A0: np.ndarray, H0: np.ndarray) -
     return out
 
 
+BUSHING_TYPE = "ConnectorRigidBodySpringDamper"  # Exudyn's type of a bushing pin
+
+
+def cut_forces(runner: Runner) -> np.ndarray:
+    """The cut joints' spring-damper forces (2, 2, 3) N, global, on each side's last link
+    (zero with bushing pins, whose cut is a bushing)."""
+    import exudyn as exu
+
+    veh = runner.veh
+    if not veh.cut_joints:
+        return np.zeros((2, 2, 3))
+    return np.array([[runner.mbs.GetObjectOutput(o, exu.OutputVariableType.Force)
+                      for o in veh.cut_joints[s]] for s in SIDES])
+
+
 class Recorder:
     """Collects records of a :class:`Runner`'s system: every body, joint and link, or with
     ``links`` (paper numbers) those links, their chain neighbours and their pins' joints."""
@@ -62,11 +77,34 @@ class Recorder:
         # five a joint: a sliding joint's (the tensioner's idlers, ObjectJointGeneric) first
         # five of its six (the sixth, of the free rotation about Z, is held at zero), turned
         # to the revolute joints' convention at each record (sliding_joint_multipliers)
-        self.ae_index = np.array([i for o in self.joint_objs
+        # bushings (pins.model = "bushing") have none: their loads are their law's
+        types = [runner.mbs.GetObject(o)["objectType"] for o in self.joint_objs]
+        self.bushing = np.array([t == BUSHING_TYPE for t in types], bool)
+        self.revolute_rows = np.flatnonzero(~self.bushing)
+        self.ae_index = np.array([i for o, b in zip(self.joint_objs, self.bushing) if not b
                                   for i in list(sd.GetObjectLTGAE(o))[:5]], int)
-        self.sliding = [(k, self._node_of_body0(o)) for k, o in enumerate(self.joint_objs)
-                        if runner.mbs.GetObject(o)["objectType"] == "JointGeneric"]
         self.joint_data = self._joint_data()
+        # rigid links' bushings: their law from the state (kernels.bushing_loads_of_state,
+        # equal to Exudyn's applied loads, tests/model/test_bushing.py); on a flexible
+        # link's bore from Exudyn's outputs with marker 0's frame
+        jd, flex = self.joint_data, set(runner.veh.flexible)
+        on_flex = np.array([int(a) in flex or int(b) in flex
+                            for a, b in zip(jd["body0"], jd["body1"])], bool)
+        self.law_rows = np.flatnonzero(self.bushing & ~on_flex)
+        self.bushing_markers = [(k, runner.mbs.GetObject(self.joint_objs[k])[
+            "markerNumbers"][0]) for k in np.flatnonzero(self.bushing & on_flex)]
+        brow = {b: i for i, b in enumerate(top.moving_bodies)}
+        self.law = None
+        if len(self.law_rows):
+            lr = self.law_rows
+            p = runner.veh.params.pins
+            self.law = (np.array([[brow[int(jd["body0"][k])], brow[int(jd["body1"][k])]]
+                                  for k in lr], np.int64),
+                        np.ascontiguousarray(jd["u0"][lr]), np.ascontiguousarray(jd["u1"][lr]),
+                        np.ascontiguousarray(jd["H0"][lr]), np.ascontiguousarray(jd["H1"][lr]),
+                        np.array(p.stiffness_diagonal()), np.array(p.damping_diagonal()))
+        self.sliding = [(int(np.searchsorted(self.revolute_rows, k)), self._node_of_body0(o))
+                        for k, o in enumerate(self.joint_objs) if types[k] == "JointGeneric"]
         self.t: list[float] = []
         self.records: list[dict[str, np.ndarray]] = []
 
@@ -124,21 +162,45 @@ class Recorder:
             angle.append(math.atan2(rot[3], rot[0]))
         cols = self.link_cols
         per_kind = cf.per_kind[:, cols]
-        lam = np.asarray(mbs.systemData.GetAECoordinates(exu.ConfigurationType.Current))[
+        rlam = np.asarray(mbs.systemData.GetAECoordinates(exu.ConfigurationType.Current))[
             self.ae_index].reshape(-1, 5)
         for k, node in self.sliding:
             A0 = np.asarray(mbs.GetNodeOutput(node, out.RotationMatrix)).reshape(3, 3)
-            lam[k] = sliding_joint_multipliers(lam[k], A0, self.joint_data["H0"][k])
+            rlam[k] = sliding_joint_multipliers(rlam[k], A0,
+                                                self.joint_data["H0"][self.revolute_rows[k]])
+        lam = np.full((len(self.joint_objs), 5), np.nan)
+        lam[self.revolute_rows] = rlam
+        f_local, m_local = np.zeros((len(self.joint_objs), 3)), np.zeros((len(self.joint_objs), 3))
+        for k in self.revolute_rows:
+            o = self.joint_objs[k]
+            f_local[k] = mbs.GetObjectOutput(o, out.ForceLocal)
+            m_local[k] = mbs.GetObjectOutput(o, out.TorqueLocal)
+        bushing = np.zeros((int(self.bushing.sum()), 2, 3))
+        where = {int(k): i for i, k in enumerate(np.flatnonzero(self.bushing))}
+        if self.law is not None:
+            from trackchain.postproc.kernels import bushing_loads_of_state
+
+            n = len(self.law_rows)
+            F0, M0, FL, ML = (np.zeros((n, 3)) for _ in range(4))
+            qa, qta = coords[0], coords[1]
+            bushing_loads_of_state(qa, qta, *self.law, F0, M0, FL, ML)
+            rows = [where[int(k)] for k in self.law_rows]
+            bushing[rows, 0], bushing[rows, 1] = F0, M0
+            f_local[self.law_rows], m_local[self.law_rows] = FL, ML
+        for k, m0 in self.bushing_markers:  # on body 0: J0 f, J0 m
+            o = self.joint_objs[k]
+            f_local[k] = mbs.GetObjectOutput(o, out.ForceLocal)
+            m_local[k] = mbs.GetObjectOutput(o, out.TorqueLocal)
+            J0 = np.asarray(mbs.GetMarkerOutput(m0, out.RotationMatrix)).reshape(3, 3)
+            bushing[where[k]] = J0 @ f_local[k], J0 @ m_local[k]
         self.t.append(t)
         self.records.append({
             "q": q, "qt": qt, "qtt": qtt,
             "joints/multipliers": lam,
-            "joints/force_local": np.array([mbs.GetObjectOutput(o, out.ForceLocal)
-                                            for o in self.joint_objs]).reshape(-1, 3),
-            "joints/torque_local": np.array([mbs.GetObjectOutput(o, out.TorqueLocal)
-                                             for o in self.joint_objs]).reshape(-1, 3),
-            "cut/force": np.array([[mbs.GetObjectOutput(o, out.Force)
-                                    for o in r.veh.cut_joints[s]] for s in SIDES]),
+            "joints/force_local": f_local,
+            "joints/torque_local": m_local,
+            "bushing_loads": bushing,
+            "cut/force": cut_forces(r),
             "contact/force_global": per_kind,
             "contact/moment_global": cf.moments[:, cols],
             "link_R": cf.link_R[cols],  # the centres of mass the moments are taken about
@@ -152,6 +214,29 @@ class Recorder:
             return np.zeros((0,) + shape)
         return np.stack([row[name] for row in self.records])
 
+    def _joint_loads(self, ep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Every record's joint loads on body 0 (n, J, 3), global (``joints/force``,
+        ``joints/moment``): the revolute joints' from their multipliers
+        (:func:`trackchain.postproc.reactions.joint_loads`), the bushings' as recorded."""
+        from trackchain.postproc.reactions import joint_loads
+
+        n, nj = len(self.records), len(self.joint_ids)
+        force, moment = np.zeros((n, nj, 3)), np.zeros((n, nj, 3))
+        if not n:
+            return force, moment
+        row = {b: i for i, b in enumerate(self.bodies)}
+        jd, rr = self.joint_data, self.revolute_rows
+        A = rotation_from_ep(ep)
+        A0 = A[:, [row[b] for b in jd["body0"][rr]]]
+        A1 = A[:, [row[b] for b in jd["body1"][rr]]]
+        lam = self._stacked("joints/multipliers", (nj, 5))[:, rr]
+        force[:, rr], moment[:, rr] = joint_loads(lam, A0, A1, jd["H0"][rr][None],
+                                                  jd["H1"][rr][None])
+        if self.bushing.any():
+            b = self._stacked("bushing_loads", (int(self.bushing.sum()), 2, 3))
+            force[:, self.bushing], moment[:, self.bushing] = b[:, :, 0], b[:, :, 1]
+        return force, moment
+
     def to_record(self, info: RunInfo) -> RunRecord:
         """The records so far as a :class:`RunRecord` (without records: arrays of length 0)."""
         nb, nj, nl, nk = len(self.bodies), len(self.joint_ids), len(self.links), len(
@@ -162,6 +247,7 @@ class Recorder:
         M = self._stacked("contact/moment_global", (nk, nl, 3))
         link_R = self._stacked("link_R", (nl, 3))
         A = rotation_from_ep(ep[:, self.link_rows])  # (n, nl, 3, 3), normalises
+        force, moment = self._joint_loads(ep)
         if self.records and self.records[0]["contact/force_peak"] is not None:
             peak = self._stacked("contact/force_peak", (nk, nl))
         else:  # every step: the step's own magnitudes
@@ -174,6 +260,7 @@ class Recorder:
             "bodies/angular_velocity_body": omega_body(ep, qt[..., 3:]),
             "bodies/angular_acceleration_body": omega_body(ep, qtt[..., 3:]),
             "joints/number": np.array(self.joint_ids, int),
+            "joints/force": force, "joints/moment": moment,
             **{f"joints/{k}": v for k, v in self.joint_data.items()},
             "contact/kinds": np.array(CONTACT_KINDS),
             "contact/link_number": np.array(self.links, int),
@@ -239,11 +326,20 @@ class LoadRecorder:
         rec, jd = self.rec, self.rec.joint_data
         self.setup = CompactSetup.of(info.params, info.link_center_of_mass_m, rec.links,
                                      rec.bodies, rec.joint_ids, jd["body0"], jd["body1"],
-                                     jd["H0"], jd["H1"], CONTACT_KINDS)
+                                     jd["u0"], jd["u1"], jd["H0"], jd["H1"], CONTACT_KINDS)
         if list(rec.link_cols) != list(range(len(rec.links))):
             raise AssertionError("LoadRecorder: the contact arrays' links out of order")
         self.names = COMPACT_NAMES
         self.brows, self.ae_index = rec.rows.astype(np.int64), rec.ae_index.astype(np.int64)
+        # a bushing on a flexible link's bore: its loads read from Exudyn (the law in the
+        # kernel takes rigid bodies' joint points)
+        flex = set(runner.veh.flexible)
+        on_flex = np.array([b and (int(b0) in flex or int(b1) in flex) for b, b0, b1 in zip(
+            rec.bushing, jd["body0"], jd["body1"])], bool)
+        self.bus = np.flatnonzero(rec.bushing & ~on_flex).astype(np.int64)
+        self.given = np.flatnonzero(on_flex).astype(np.int64)
+        self.given_objs = [(rec.joint_objs[k], rec.r.mbs.GetObject(rec.joint_objs[k])[
+            "markerNumbers"][0]) for k in self.given]
         self.out = np.zeros((len(rec.links), len(COMPACT_NAMES), steps + 1))
         self.t: list[float] = []
 
@@ -255,10 +351,15 @@ class LoadRecorder:
         r = self.rec.r
         mbs, out = r.mbs, exu.OutputVariableType
         ae = np.asarray(mbs.systemData.GetAECoordinates(exu.ConfigurationType.Current))
-        cut = np.array([[mbs.GetObjectOutput(o, out.Force) for o in r.veh.cut_joints[s]]
-                        for s in SIDES])
+        cut = cut_forces(r)
+        Fg, Mg = np.zeros((len(self.given), 3)), np.zeros((len(self.given), 3))
+        for i, (o, m0) in enumerate(self.given_objs):
+            J0 = np.asarray(mbs.GetMarkerOutput(m0, out.RotationMatrix)).reshape(3, 3)
+            Fg[i] = J0 @ np.asarray(mbs.GetObjectOutput(o, out.ForceLocal))
+            Mg[i] = J0 @ np.asarray(mbs.GetObjectOutput(o, out.TorqueLocal))
         self.setup.step(coords[0], coords[1], self.brows, ae, self.ae_index, cut,
-                        cf.per_kind, cf.moments, self.out[:, :, len(self.t)])
+                        cf.per_kind, cf.moments, self.out[:, :, len(self.t)], self.bus,
+                        self.given, Fg, Mg)
         self.t.append(t)
 
     def to_record(self) -> EveryStepLoads:

@@ -23,6 +23,13 @@ from trackchain.model.recorder import FlexibleRecorder, LoadRecorder, Recorder
 from trackchain.model.solver import StopRequest, simulation_settings, solve, stop_on_signals
 from trackchain.params import Params, with_changes
 
+# Exudyn's modified Newton with bushing pins: a new Jacobian when an iteration contracts the
+# residual by less than 5 times (Exudyn's default 2 times). Exudyn otherwise keeps one
+# Jacobian for about 60 steps and needs 5.9 iterations a step; so 4.6 iterations and 4.3
+# Jacobians a 100 steps, 15-25 % less solver time (docs/benchmarks.md "Compliant pins").
+# Each step still converges to simulation.newton_tolerance: the path, not the state, changes.
+BUSHING_NEWTON = {"modifiedNewtonContractivity": 0.2}
+
 
 @dataclass
 class RunResult:
@@ -201,6 +208,8 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
     r.mbs.SetPostStepUserFunction(post_step)
     if params.flexible_links():  # flexible links: their own numerical damping
         sim = with_changes(sim, spectral_radius=params.links.spectral_radius)
+    if newton is None and params.pins.bushing:
+        newton = BUSHING_NEWTON
     ss = simulation_settings(sim, h, steps, newton)
     t0 = time.perf_counter()
     with stop_on_signals(stop):

@@ -1,8 +1,11 @@
 """Reactions on each link and its Newton-Euler balance, from a saved results file (no Exudyn).
 
 For link k the rear joint is k-1 (the link is its body 1) and the front
-joint is k (its body 0); each chain's first and last links take the cut joints' spring forces
-instead. Everything global unless a name says ``_body``.
+joint is k (its body 0); with revolute pins each chain's first and last links take the cut
+joints' spring forces instead, with bushing pins the cut is joint ``last`` like the others.
+The joints' loads are read from ``joints/force`` and ``joints/moment`` (the multipliers'
+reactions of the revolute joints, the bushings' law). Everything global unless a name says
+``_body``.
 """
 
 from __future__ import annotations
@@ -13,7 +16,6 @@ import numpy as np
 
 from trackchain.io.schema import RunRecord
 from trackchain.kinematics import G, rotation_from_ep
-from trackchain.postproc.reactions import joint_loads
 from trackchain.topology import SIDES
 
 
@@ -35,29 +37,25 @@ def link_reactions(rec: RunRecord) -> LinkReactions:
     top = rec.topology
     links = np.asarray(rec.contact.link_number)
     A = rotation_from_ep(rec.bodies.euler_parameters)  # (n_t, nb, 3, 3)
-    j = rec.joints
-    A0 = A[:, [rec.body_row(b) for b in j.body0]]
-    A1 = A[:, [rec.body_row(b) for b in j.body1]]
-    F0, M0 = joint_loads(j.multipliers, A0, A1, j.H0[None], j.H1[None])
+    F0, M0 = rec.joints.force, rec.joints.moment  # on each joint's body 0, global
     n_t, n = len(rec.time), len(links)
     out = {k: np.zeros((n_t, n, 3)) for k in ("rf", "rm", "ff", "fm")}
     cut = rec.cut.force  # (n_t, side, pin end, 3): force on the marker-0 link (the last)
     s = rec.params.cut_joint.pin_end_spacing
     u_end = np.array([[0.0, 0.0, -s / 2], [0.0, 0.0, s / 2]])  # cut elements from the pin
     for li, k in enumerate(int(k) for k in links):
-        side = top.side_of_link(k)
-        side_i = SIDES.index(side)
-        last, first = top.cut_joint(side)
+        side_i = SIDES.index(top.side_of_link(k))
         row = rec.body_row(k)
-        if k != first:
-            ji = rec.joint_index(k - 1)
+        rear, front = top.rear_joint(k), top.front_joint(k)
+        if rear is not None:  # the link is the joint's body 1
+            ji = rec.joint_index(rear)
             out["rf"][:, li], out["rm"][:, li] = -F0[:, ji], -M0[:, ji]
         else:  # first link: the cut element pulls its rear pin
             f = -cut[:, side_i]
             out["rf"][:, li] = f.sum(1)
             out["rm"][:, li] = np.cross(np.einsum("tij,ej->tei", A[:, row], u_end), f).sum(1)
-        if k != last:
-            ji = rec.joint_index(k)
+        if front is not None:
+            ji = rec.joint_index(front)
             out["ff"][:, li], out["fm"][:, li] = F0[:, ji], M0[:, ji]
         else:  # last link: the cut element acts on its front pin
             f = cut[:, side_i]

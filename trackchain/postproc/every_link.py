@@ -75,14 +75,22 @@ def expand(compact: np.ndarray) -> np.ndarray:
 @dataclass(frozen=True)
 class CompactSetup:
     """What :func:`trackchain.postproc.kernels.compact_loads` takes besides the states: the
-    links' rows among the bodies (L,), each joint's body rows (J, 2) and frames H0, H1
-    (J, 3, 3), each link's rear and front joint (-1: the cut) and chain side (L,), each
-    contact kind's set column (K,), the CoM -> pin arms (3,) and the cut's pin ends (2, 3)."""
+    links' rows among the bodies (L,), each joint's body rows (J, 2), points u0, u1 (J, 3)
+    and frames H0, H1 (J, 3, 3), the revolute joints' and the bushings' rows among them
+    (``rev``, ``bus``), the bushings' diagonal stiffness and damping K, D (6,), each link's
+    rear and front joint (-1: the cut) and chain side (L,), each contact kind's set column
+    (K,), the CoM -> pin arms (3,) and the cut's pin ends (2, 3)."""
 
     lrows: np.ndarray
     jrows: np.ndarray
+    u0: np.ndarray
+    u1: np.ndarray
     H0: np.ndarray
     H1: np.ndarray
+    rev: np.ndarray
+    bus: np.ndarray
+    K: np.ndarray
+    D: np.ndarray
     rear_j: np.ndarray
     front_j: np.ndarray
     side: np.ndarray
@@ -92,10 +100,11 @@ class CompactSetup:
     u_end: np.ndarray
 
     @classmethod
-    def of(cls, params, com, links, bodies, joints, body0, body1, H0, H1, kinds
+    def of(cls, params, com, links, bodies, joints, body0, body1, u0, u1, H0, H1, kinds
            ) -> CompactSetup:
         """From the numbers of the links, bodies and joints of a record (the joints at the
-        links' pins, with their bodies 0 and 1 and frames) and its contact kinds."""
+        links' pins, with their bodies 0 and 1, points and frames) and its contact kinds;
+        the joints are bushings with ``pins.model = "bushing"``, revolute otherwise."""
         from trackchain.topology import Topology
 
         top = Topology.of(params)
@@ -103,20 +112,28 @@ class CompactSetup:
         jidx = {int(j): i for i, j in enumerate(joints)}
         rear, front = [], []
         for k in links:
-            last, first = top.cut_joint(top.side_of_link(k))
-            rear.append(-1 if k == first else jidx[k - 1])
-            front.append(-1 if k == last else jidx[k])
+            r, f = top.rear_joint(k), top.front_joint(k)
+            rear.append(-1 if r is None else jidx[r])
+            front.append(-1 if f is None else jidx[f])
         labels = list(LOAD_SETS)
         if labels[3:] != ["rear", "front"]:
             raise AssertionError("compact_loads takes the bores as the fourth and fifth sets")
         label_of = {name: lab for lab, name in LOAD_SETS.items()}
         s, pitch = params.cut_joint.pin_end_spacing, params.link.geometry.pitch
         com = np.asarray(com, float)
+        every = np.arange(len(joints), dtype=np.int64)
+        none = np.zeros(0, np.int64)
+        bushing = params.pins.bushing
         return cls(np.array([row[k] for k in links], np.int64),
                    np.array([[row[int(a)], row[int(b)]] for a, b in zip(body0, body1)],
                             np.int64).reshape(-1, 2),
+                   np.ascontiguousarray(u0, float).reshape(-1, 3),
+                   np.ascontiguousarray(u1, float).reshape(-1, 3),
                    np.ascontiguousarray(H0, float).reshape(-1, 3, 3),
                    np.ascontiguousarray(H1, float).reshape(-1, 3, 3),
+                   none if bushing else every, every if bushing else none,
+                   np.array(params.pins.stiffness_diagonal(), float),
+                   np.array(params.pins.damping_diagonal(), float),
                    np.array(rear, np.int64), np.array(front, np.int64),
                    np.array([SIDES.index(top.side_of_link(k)) for k in links], np.int64),
                    np.array([6 * labels.index(label_of[KIND_SETS[k]]) for k in kinds],
@@ -124,22 +141,31 @@ class CompactSetup:
                    np.array([-pitch / 2, 0, 0]) - com, np.array([pitch / 2, 0, 0]) - com,
                    np.array([[0.0, 0.0, -s / 2], [0.0, 0.0, s / 2]]))
 
-    def fill(self, ep, lam, cut, F, M, w_body, out) -> None:
-        """out (n, L, 33) from the states of n records: Euler parameters ep (n, B, 4),
-        multipliers lam (n, J, 5), cut forces (n, 2, 2, 3), contact forces and moments
-        F, M (n, K, L, 3) and the links' body angular velocities w_body (n, L, 3)."""
+    def fill(self, ep, F0, M0, cut, F, M, w_body, out) -> None:
+        """out (n, L, 33) from the states of n records: Euler parameters ep (n, B, 4), the
+        joints' loads on their body 0 F0, M0 (n, J, 3) (``joints/force``, ``joints/moment``),
+        cut forces (n, 2, 2, 3), contact forces and moments F, M (n, K, L, 3) and the links'
+        body angular velocities w_body (n, L, 3)."""
         f = np.ascontiguousarray
-        compact_loads(f(ep, float), self.lrows, f(lam, float), self.jrows, self.H0, self.H1,
-                      f(cut, float), self.side, f(F, float), f(M, float), self.kind_col,
-                      self.rear_j, self.front_j, self.arm_rear, self.arm_front, self.u_end,
-                      out)
+        compact_loads(f(ep, float), self.lrows, f(F0, float), f(M0, float), f(cut, float),
+                      self.side, f(F, float), f(M, float), self.kind_col, self.rear_j,
+                      self.front_j, self.arm_rear, self.arm_front, self.u_end, out)
         out[..., N_WRENCH:] = w_body
 
-    def step(self, q, qt, brows, ae, ae_index, cut, F, M, out) -> None:
-        """One step's out (L, 33) (:func:`trackchain.postproc.kernels.compact_step`)."""
-        compact_step(q, qt, brows, ae, ae_index, self.lrows, self.jrows, self.H0, self.H1,
-                     cut, self.side, F, M, self.kind_col, self.rear_j, self.front_j,
-                     self.arm_rear, self.arm_front, self.u_end, out)
+    def step(self, q, qt, brows, ae, ae_index, cut, F, M, out, bus=None, given=None,
+             Fg=None, Mg=None) -> None:
+        """One step's out (L, 33) (:func:`trackchain.postproc.kernels.compact_step`): the
+        revolute joints' multipliers at ``ae_index`` (5 R,) of ``ae``, the bushings' loads
+        from the state by their law (``bus``, default all the setup's), the joints
+        ``given`` (G,) with their loads Fg, Mg (G, 3) as they are."""
+        none = np.zeros(0, np.int64)
+        compact_step(q, qt, brows, ae, ae_index, self.rev, self.bus if bus is None else bus,
+                     self.lrows, self.jrows, self.u0, self.u1, self.H0, self.H1, self.K,
+                     self.D, none if given is None else given,
+                     np.zeros((0, 3)) if Fg is None else Fg,
+                     np.zeros((0, 3)) if Mg is None else Mg, cut, self.side, F, M,
+                     self.kind_col, self.rear_j, self.front_j, self.arm_rear, self.arm_front,
+                     self.u_end, out)
 
 
 def compact_components(rec: RunRecord) -> np.ndarray:
@@ -154,11 +180,11 @@ def compact_components(rec: RunRecord) -> np.ndarray:
     link_joints = np.isin(j.number, links) & np.isin(j.body0, links)  # not the wheels'
     setup = CompactSetup.of(rec.params, rec.info.link_center_of_mass_m, links,
                             rec.bodies.number, j.number[link_joints], j.body0[link_joints],
-                            j.body1[link_joints], j.H0[link_joints], j.H1[link_joints],
-                            rec.kinds)
+                            j.body1[link_joints], j.u0[link_joints], j.u1[link_joints],
+                            j.H0[link_joints], j.H1[link_joints], rec.kinds)
     c = np.zeros((len(rec.time), len(links), N_WRENCH + 3))
-    setup.fill(rec.bodies.euler_parameters, j.multipliers[:, link_joints], rec.cut.force,
-               rec.contact.force_global, rec.contact.moment_global,
+    setup.fill(rec.bodies.euler_parameters, j.force[:, link_joints], j.moment[:, link_joints],
+               rec.cut.force, rec.contact.force_global, rec.contact.moment_global,
                rec.bodies.angular_velocity_body[:, setup.lrows], c)
     return c
 

@@ -136,11 +136,8 @@ def _elements(s, peak, res, sn, kind, fatigue, n_blocks):
 
 
 @numba.njit(cache=True, inline="always")
-def _rot(e, A):
-    """A (3, 3) = the rotation matrix of Euler parameters e (4,), normalised first
-    (kinematics.rotation_from_ep)."""
-    n = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2 + e[3] ** 2)
-    e0, e1, e2, e3 = e[0] / n, e[1] / n, e[2] / n, e[3] / n
+def _rot4(e0, e1, e2, e3, A):
+    """A (3, 3) of the Euler parameters e0 ... e3 as given (diagonal 1 - 2 (e_j^2 + e_k^2))."""
     A[0, 0] = 1 - 2 * (e2 * e2 + e3 * e3)
     A[0, 1] = 2 * (e1 * e2 - e0 * e3)
     A[0, 2] = 2 * (e1 * e3 + e0 * e2)
@@ -150,6 +147,14 @@ def _rot(e, A):
     A[2, 0] = 2 * (e1 * e3 - e0 * e2)
     A[2, 1] = 2 * (e2 * e3 + e0 * e1)
     A[2, 2] = 1 - 2 * (e1 * e1 + e2 * e2)
+
+
+@numba.njit(cache=True, inline="always")
+def _rot(e, A):
+    """A (3, 3) = the rotation matrix of Euler parameters e (4,), normalised first
+    (kinematics.rotation_from_ep)."""
+    n = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2 + e[3] ** 2)
+    _rot4(e[0] / n, e[1] / n, e[2] / n, e[3] / n, A)
 
 
 @numba.njit(cache=True, inline="always")
@@ -174,16 +179,15 @@ def _cross(a, b, y):
 
 
 @numba.njit(cache=True)
-def _link_loads(Ab, lrows, lam, jrows, H0, H1, cut, side, F, M, kind_col, rear_j, front_j,
-                arm_rear, arm_front, u_end, out):
-    """One record of :func:`compact_loads`: Ab (B, 3, 3) the bodies' rotations, lam
-    (J, 5), cut (2, 2, 3), F, M (K, L, 3), out (L, >=30)."""
-    J, L = lam.shape[0], len(lrows)
-    F0, M0 = np.empty((J, 3)), np.empty((J, 3))
+def _revolute_loads(Ab, lam, sel, jrows, H0, H1, F0, M0):
+    """Revolute joints' loads on body 0 (reactions.joint_loads): Ab (B, 3, 3) the bodies'
+    rotations, lam (R, 5) the multipliers of joints sel (R,) (rows among the J joints),
+    jrows (J, 2) the joints' bodies' rows, H0, H1 (J, 3, 3), into rows sel of F0, M0 (J, 3)
+    global (the moment about the joint point)."""
     z0, x1, y1, v, w = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-    f, m, cf, cm, arm = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     H0z, H1x, H1y = np.empty(3), np.empty(3), np.empty(3)
-    for j in range(J):  # reactions.joint_loads
+    for r in range(len(sel)):
+        j = sel[r]
         for i in range(3):
             H0z[i], H1x[i], H1y[i] = H0[j, i, 2], H1[j, i, 0], H1[j, i, 1]
         _mv(Ab[jrows[j, 0]], H0z, z0)
@@ -192,8 +196,74 @@ def _link_loads(Ab, lrows, lam, jrows, H0, H1, cut, side, F, M, kind_col, rear_j
         _cross(x1, z0, v)
         _cross(y1, z0, w)
         for i in range(3):
-            F0[j, i] = lam[j, i]
-            M0[j, i] = lam[j, 3] * v[i] + lam[j, 4] * w[i]
+            F0[j, i] = lam[r, i]
+            M0[j, i] = lam[r, 3] * v[i] + lam[r, 4] * w[i]
+
+
+@numba.njit(cache=True)
+def bushing_loads(R, Rt, Ab, Wb, sel, jrows, u0, u1, H0, H1, K, D, F0, M0):
+    """The bushings' loads on body 0 (the law of docs/model.md "Compliant pins", that of
+    Exudyn's ObjectConnectorRigidBodySpringDamper): with J0 = A0 H0, J1 = A1 H1 the joint
+    frames and p = R + A u the joint points, d = J0^T (p1 - p0), v = J0^T (p1_t - p0_t),
+    theta the Tait-Bryan xyz angles of J0^T J1 (J0^T J1 = Rx Ry Rz), w = J0^T (w1 - w0):
+    f = K[:3] d + D[:3] v, m = K[3:] theta + D[3:] w (joint frame 0); on body 0 the force
+    J0 f at p0 and the moment J0 m, on body 1 their opposites at p1.
+
+    R, Rt (B, 3) the bodies' centres of mass and velocities, Ab (B, 3, 3) rotations, Wb
+    (B, 3) body-frame angular velocities (a point's velocity R_t + A (w-bar x u), the
+    global angular velocity A w-bar, as Exudyn evaluates them); sel (S,) the bushings'
+    rows among the J joints, jrows (J, 2), u0, u1 (J, 3) body frames, H0, H1 (J, 3, 3); K,
+    D (6,) the diagonal stiffness and damping; into rows sel of F0, M0 (J, 3) global."""
+    J0, J1, Rel = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
+    a0, a1, x, v, g, f, m = (np.empty(3), np.empty(3), np.empty(3), np.empty(3),
+                             np.empty(3), np.empty(3), np.empty(3))
+    for r in range(len(sel)):
+        j = sel[r]
+        b0, b1 = jrows[j, 0], jrows[j, 1]
+        _mv(Ab[b0], u0[j], a0)
+        _mv(Ab[b1], u1[j], a1)
+        for i in range(3):
+            for k in range(3):
+                J0[i, k] = (Ab[b0, i, 0] * H0[j, 0, k] + Ab[b0, i, 1] * H0[j, 1, k]
+                            + Ab[b0, i, 2] * H0[j, 2, k])
+                J1[i, k] = (Ab[b1, i, 0] * H1[j, 0, k] + Ab[b1, i, 1] * H1[j, 1, k]
+                            + Ab[b1, i, 2] * H1[j, 2, k])
+        for i in range(3):
+            for k in range(3):
+                Rel[i, k] = J0[0, i] * J1[0, k] + J0[1, i] * J1[1, k] + J0[2, i] * J1[2, k]
+        _cross(Wb[b1], u1[j], g)
+        _mv(Ab[b1], g, v)
+        _cross(Wb[b0], u0[j], f)
+        _mv(Ab[b0], f, g)
+        for i in range(3):
+            x[i] = R[b1, i] + a1[i] - R[b0, i] - a0[i]
+            v[i] = Rt[b1, i] + v[i] - Rt[b0, i] - g[i]
+        _mv(Ab[b1], Wb[b1], a1)  # global angular velocities (a0, a1 reused)
+        _mv(Ab[b0], Wb[b0], a0)
+        for i in range(3):  # joint frame 0
+            f[i] = K[i] * (J0[0, i] * x[0] + J0[1, i] * x[1] + J0[2, i] * x[2]) + D[i] * (
+                J0[0, i] * v[0] + J0[1, i] * v[1] + J0[2, i] * v[2])
+            g[i] = a1[i] - a0[i]
+        theta0 = math.atan2(-Rel[1, 2], Rel[2, 2])  # Rx(a) Ry(b) Rz(c)
+        theta1 = math.asin(min(1.0, max(-1.0, Rel[0, 2])))
+        theta2 = math.atan2(-Rel[0, 1], Rel[0, 0])
+        for i in range(3):
+            th = theta0 if i == 0 else (theta1 if i == 1 else theta2)
+            m[i] = K[3 + i] * th + D[3 + i] * (J0[0, i] * g[0] + J0[1, i] * g[1]
+                                               + J0[2, i] * g[2])
+        _mv(J0, f, F0[j])
+        _mv(J0, m, M0[j])
+
+
+@numba.njit(cache=True)
+def _link_loads(Ab, lrows, F0, M0, cut, side, F, M, kind_col, rear_j, front_j, arm_rear,
+                arm_front, u_end, out):
+    """One record of :func:`compact_loads`: Ab (B, 3, 3) the bodies' rotations, F0, M0
+    (J, 3) the joints' loads on their body 0, cut (2, 2, 3), F, M (K, L, 3), out
+    (L, >=30)."""
+    L = len(lrows)
+    v, w = np.empty(3), np.empty(3)
+    f, m, cf, cm, arm = np.empty(3), np.empty(3), np.empty(3), np.empty(3), np.empty(3)
     for li in range(L):
         Al = Ab[lrows[li]]
         o = out[li]
@@ -223,44 +293,102 @@ def _link_loads(Ab, lrows, lam, jrows, H0, H1, cut, side, F, M, kind_col, rear_j
 
 
 @numba.njit(cache=True)
-def compact_loads(ep, lrows, lam, jrows, H0, H1, cut, side, F, M, kind_col, rear_j,
-                  front_j, arm_rear, arm_front, u_end, out):
+def compact_loads(ep, lrows, F0, M0, cut, side, F, M, kind_col, rear_j, front_j, arm_rear,
+                  arm_front, u_end, out):
     """The compact load components (without the angular velocity) of every link at every
     record into out (n, L, >=30): each set's body-frame force and moment about the CoM.
 
-    ep (n, B, 4) the bodies' Euler parameters, lrows (L,) the links' rows among them; lam
-    (n, J, 5) the link joints' multipliers, jrows (J, 2) their bodies' rows, H0, H1
-    (J, 3, 3); cut (n, 2, 2, 3) the cut joints' forces on each side's last link, side (L,);
-    F, M (n, K, L, 3) contact force and moment about the CoM (global), kind_col (K,) each
-    kind's set column; rear_j, front_j (L,) the joint of each pin (-1: the cut); arm_rear,
-    arm_front (3,) CoM -> pin, u_end (2, 3) the cut's pin ends, link frame."""
+    ep (n, B, 4) the bodies' Euler parameters, lrows (L,) the links' rows among them; F0, M0
+    (n, J, 3) the link joints' loads on their body 0 (global, the moment about its joint
+    point: ``joints/force``, ``joints/moment``); cut (n, 2, 2, 3) the cut joints' forces on
+    each side's last link, side (L,); F, M (n, K, L, 3) contact force and moment about the
+    CoM (global), kind_col (K,) each kind's set column; rear_j, front_j (L,) the joint of
+    each pin (-1: the cut); arm_rear, arm_front (3,) CoM -> pin, u_end (2, 3) the cut's pin
+    ends, link frame."""
     Ab = np.empty((ep.shape[1], 3, 3))
     for t in range(ep.shape[0]):
         for b in range(ep.shape[1]):
             _rot(ep[t, b], Ab[b])
-        _link_loads(Ab, lrows, lam[t], jrows, H0, H1, cut[t], side, F[t], M[t], kind_col,
-                    rear_j, front_j, arm_rear, arm_front, u_end, out[t])
+        _link_loads(Ab, lrows, F0[t], M0[t], cut[t], side, F[t], M[t], kind_col, rear_j,
+                    front_j, arm_rear, arm_front, u_end, out[t])
 
 
 @numba.njit(cache=True)
-def compact_step(q, qt, brows, ae, ae_index, lrows, jrows, H0, H1, cut, side, F, M,
-                 kind_col, rear_j, front_j, arm_rear, arm_front, u_end, out):
+def _exudyn_rot(e, A):
+    """A (3, 3) of Euler parameters e (4,) as Exudyn evaluates it, not normalised: what its
+    connectors apply, which differs from the normalised rotation by the solver's
+    normalisation residual (~1e-8)."""
+    _rot4(e[0], e[1], e[2], e[3], A)
+
+
+@numba.njit(cache=True)
+def _omega_body(e, d, w):
+    """Body angular velocity w (3,) = 2 G-bar(e) d of Euler parameters e and their rates d
+    (4,), e not normalised (as Exudyn evaluates it; kinematics.omega_body normalises)."""
+    w[0] = 2 * (-e[1] * d[0] + e[0] * d[1] + e[3] * d[2] - e[2] * d[3])
+    w[1] = 2 * (-e[2] * d[0] - e[3] * d[1] + e[0] * d[2] + e[1] * d[3])
+    w[2] = 2 * (-e[3] * d[0] + e[2] * d[1] - e[1] * d[2] + e[0] * d[3])
+
+
+@numba.njit(cache=True)
+def bushing_loads_of_state(q, qt, jrows, u0, u1, H0, H1, K, D, F0, M0, FL, ML):
+    """:func:`bushing_loads` of J bushings from the coordinates q, qt (nb, 7) (position,
+    Euler parameters and their rates, as Exudyn holds them) with jrows (J, 2) the bodies'
+    rows in them: the loads on body 0, global, into F0, M0 (J, 3) and in joint frame 0 (the
+    law's f and m, Exudyn's ForceLocal and TorqueLocal) into FL, ML (J, 3)."""
+    nb, J = q.shape[0], jrows.shape[0]
+    Ax, R, Rt, W = np.empty((nb, 3, 3)), np.empty((nb, 3)), np.empty((nb, 3)), np.empty((nb, 3))
+    for b in range(nb):
+        _exudyn_rot(q[b, 3:7], Ax[b])
+        _omega_body(q[b, 3:7], qt[b, 3:7], W[b])
+        for i in range(3):
+            R[b, i], Rt[b, i] = q[b, i], qt[b, i]
+    bushing_loads(R, Rt, Ax, W, np.arange(J), jrows, u0, u1, H0, H1, K, D, F0, M0)
+    for j in range(J):
+        A = Ax[jrows[j, 0]]
+        for k in range(3):  # J0^T x, J0 = A H0
+            fl, ml = 0.0, 0.0
+            for i in range(3):
+                c = A[i, 0] * H0[j, 0, k] + A[i, 1] * H0[j, 1, k] + A[i, 2] * H0[j, 2, k]
+                fl += c * F0[j, i]
+                ml += c * M0[j, i]
+            FL[j, k], ML[j, k] = fl, ml
+
+
+@numba.njit(cache=True)
+def compact_step(q, qt, brows, ae, ae_index, rev, bus, lrows, jrows, u0, u1, H0, H1, K, D,
+                 given, Fg, Mg, cut, side, F, M, kind_col, rear_j, front_j, arm_rear,
+                 arm_front, u_end, out):
     """One step of the run (:class:`trackchain.model.recorder.LoadRecorder`): out (L, 33)
     from the moving bodies' coordinates q, qt (nb, 7) (position, Euler parameters), the
-    recorded bodies' rows brows (B,) among them, the algebraic coordinates ae and the
-    joints' multiplier indices ae_index (5 J,), and :func:`compact_loads`' other arrays
-    for one record; the last three columns the links' body angular velocity
-    (kinematics.omega_body)."""
-    B, J = len(brows), len(ae_index) // 5
-    Ab = np.empty((B, 3, 3))
+    recorded bodies' rows brows (B,) among them; the revolute joints rev (R,) (rows among
+    the J joints) with their multipliers' indices ae_index (5 R,) in the algebraic
+    coordinates ae, the bushings bus (S,) with the joint points u0, u1 (J, 3) and the law's
+    K, D (6,) (:func:`bushing_loads`); the joints given (G,) with their loads Fg, Mg (G, 3)
+    as they are (a bushing on a flexible link's bore, read from Exudyn); the others as
+    :func:`compact_loads`' for one record; the last three columns the links' body angular
+    velocity (kinematics.omega_body)."""
+    B, J = len(brows), jrows.shape[0]
+    Ab, R, Rt, W = np.empty((B, 3, 3)), np.empty((B, 3)), np.empty((B, 3)), np.empty((B, 3))
+    Ax = np.empty((B, 3, 3))  # the bushings' law as Exudyn applies it
     for b in range(B):
         _rot(q[brows[b], 3:7], Ab[b])
-    lam = np.empty((J, 5))
-    for j in range(J):
+        _exudyn_rot(q[brows[b], 3:7], Ax[b])
+        for i in range(3):
+            R[b, i], Rt[b, i] = q[brows[b], i], qt[brows[b], i]
+        _omega_body(q[brows[b], 3:7], qt[brows[b], 3:7], W[b])
+    F0, M0 = np.zeros((J, 3)), np.zeros((J, 3))
+    lam = np.empty((len(rev), 5))
+    for r in range(len(rev)):
         for i in range(5):
-            lam[j, i] = ae[ae_index[5 * j + i]]
-    _link_loads(Ab, lrows, lam, jrows, H0, H1, cut, side, F, M, kind_col, rear_j, front_j,
-                arm_rear, arm_front, u_end, out)
+            lam[r, i] = ae[ae_index[5 * r + i]]
+    _revolute_loads(Ab, lam, rev, jrows, H0, H1, F0, M0)
+    bushing_loads(R, Rt, Ax, W, bus, jrows, u0, u1, H0, H1, K, D, F0, M0)
+    for g in range(len(given)):
+        for i in range(3):
+            F0[given[g], i], M0[given[g], i] = Fg[g, i], Mg[g, i]
+    _link_loads(Ab, lrows, F0, M0, cut, side, F, M, kind_col, rear_j, front_j, arm_rear,
+                arm_front, u_end, out)
     for li in range(len(lrows)):
         e, d = q[brows[lrows[li]], 3:7], qt[brows[lrows[li]], 3:7]
         n = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2 + e[3] ** 2)

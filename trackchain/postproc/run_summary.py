@@ -13,14 +13,16 @@ from trackchain.topology import CHASSIS, SIDES
 
 
 def joint_residual(rec: RunRecord) -> np.ndarray:
-    """Largest pin-position mismatch of the link joints at each record (n,), m. A flexible
+    """Largest pin-position mismatch of the link joints at each record (n,), m (with bushing
+    pins the largest bushing deflection, the cut's included). A flexible
     link's pin follows its bore's joint marker: the rigid frame's point moved by the bore's
     mean elastic displacement (``flexible/bore_displacement_modes`` times the coordinates)."""
     p = rec.params.link.geometry.pitch
     com = np.asarray(rec.info.link_center_of_mass_m)
     top = rec.topology
-    i = np.array([rec.body_row(k) for s in SIDES for k in top.link_joints(s)], int)
-    j = i + 1  # link k + 1 follows link k in the body arrays
+    joints = [k for s in SIDES for k in top.link_joints(s)]
+    i = np.array([rec.body_row(k) for k in joints], int)
+    j = np.array([rec.body_row(top.next_link(k)) for k in joints], int)
     A = rotation_from_ep(rec.bodies.euler_parameters[:, i])
     B = rotation_from_ep(rec.bodies.euler_parameters[:, j])
     R = rec.bodies.position
