@@ -281,3 +281,25 @@ def test_counts_with_bushing_pins():
     # chassis 6 + 20 wheels x 1 + 84 links x 6 (each link a free body on compliant pins)
     assert bus["dof"] == 6 + 20 + 84 * 6
     assert rev["dof"] == 120
+
+
+def test_a_bushing_on_a_flexible_links_bore():
+    """Link 50 flexible (its pins' bushings on its bore markers, their loads read from
+    Exudyn), the others rigid (the compiled law): a short run completes, the records carry
+    finite loads of both of link 50's bushings and its every-step loads its bores'
+    wrenches."""
+    from trackchain.model.simulate import run
+
+    P = with_changes(load_params(), pins__model="bushing", links__model="ffrf",
+                     links__flexible="50", simulation__record_links="50")
+    rec = run(P, t_end=0.01, progress=False).record
+    assert rec.info.completed
+    j = rec.every_step.joints
+    for k in (49, 50):  # link 50's rear joint (49) and front joint (50)
+        i = list(j.number).index(k)
+        F = j.force[:, i]
+        assert np.isfinite(F).all() and np.abs(F).max() > 10
+    loads = rec.every_step_loads
+    li = list(loads.link_number).index(50)
+    c = loads.components[li]
+    assert np.isfinite(c).all() and np.abs(c[18:30]).max() > 10  # the bores' wrenches
