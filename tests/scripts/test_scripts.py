@@ -353,17 +353,19 @@ def test_bench_pins_small(tmp_path):
         s["wall_s_per_simulated_s"] / r["wall_s_per_simulated_s"], abs=2e-3)
 
 
-def test_pins_study_small(tmp_path):
-    """The study's runs and distributions. Reference: neither pin model carries a moment
+def test_pins_study_small(tmp_path, capsys):
+    """The study's runs and distributions (two of its configurations; an unknown one is bad
+    input). Reference: neither pin model carries a moment
     about the pin axis (a revolute joint none, a bushing of zero torsional stiffness and
     damping none), so the pins' torsion moments are round-off beside their tilt moments."""
     out = tmp_path / "pins.json"
     assert load("pins_study").main(["--runs", "1", "--tilts", "", "--t-end", "0.05",
-                                    "--workers", "1", "--out", str(out)]) == 0
+                                    "--workers", "1", "--only",
+                                    "forward revolute,turning bushing",
+                                    "--out", str(out)]) == 0
     d = json.loads(out.read_text())
     assert (tmp_path / "pins.png").stat().st_size > 0
-    assert set(d["configurations"]) == {"forward revolute", "forward bushing",
-                                        "turning revolute", "turning bushing"}
+    assert set(d["configurations"]) == {"forward revolute", "turning bushing"}
     for name, c in d["configurations"].items():
         v = c["members"][0]["values"]
         assert v["pin_force_N"]["max"] > 1e3, name
@@ -371,3 +373,5 @@ def test_pins_study_small(tmp_path):
         assert v["pin_torsion_moment_Nm"]["max"] < 1e-9 * scale, name
         dist = c["distribution"]["pin_force_N.max"]
         assert dist["median"] == dist["min"] == dist["max"] == v["pin_force_N"]["max"]
+    assert load("pins_study").main(["--only", "forward spherical", "--out", str(out)]) == 2
+    assert "only = 'forward spherical': no such configuration" in capsys.readouterr().err
