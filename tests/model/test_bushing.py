@@ -111,9 +111,11 @@ def _kernel_loads(s, K, D):
     Rt = np.array([s["V0"], s["V1"]])
     Ab = np.array([s["A0"], s["A1"]])
     W = np.array([s["A0"].T @ s["W0"], s["A1"].T @ s["W1"]])  # body frames
-    F0, M0 = np.zeros((1, 3)), np.zeros((1, 3))
+    F0, M0, FL, ML = (np.zeros((1, 3)) for _ in range(4))
     bushing_loads(R, Rt, Ab, W, np.array([0]), np.array([[0, 1]]), s["u0"][None],
-                  s["u1"][None], s["H0"][None], s["H1"][None], K, D, F0, M0)
+                  s["u1"][None], s["H0"][None], s["H1"][None], K, D, F0, M0, FL, ML)
+    J0 = s["A0"] @ s["H0"]
+    np.testing.assert_allclose(J0 @ FL[0], F0[0], atol=1e-12 * np.abs(F0).max())
     return F0[0], M0[0]
 
 
@@ -303,3 +305,45 @@ def test_a_bushing_on_a_flexible_links_bore():
     li = list(loads.link_number).index(50)
     c = loads.components[li]
     assert np.isfinite(c).all() and np.abs(c[18:30]).max() > 10  # the bores' wrenches
+
+
+def test_the_vehicles_recorded_bushing_loads_are_exudyns():
+    """In the built vehicle (84 bushings, the cut ones included, the vehicle's markers and
+    frames), at a state shifted off the reference (positions by up to 1 mm, Euler
+    parameters by up to 1e-3, so off the unit sphere by up to 4e-3, and random velocities):
+    the recorder's compiled law, on the recorder's own joint data, gives Exudyn's
+    ForceLocal and TorqueLocal of every bushing and, through marker 0's frame, the global
+    loads (Exudyn evaluates the Euler parameters' rotation unnormalised, as the kernel
+    does)."""
+    import exudyn as exu
+
+    from trackchain.model.coupling import Runner
+    from trackchain.model.recorder import Recorder
+    from trackchain.postproc.kernels import bushing_loads_of_state
+
+    runner = Runner(with_changes(load_params(), pins__model="bushing"))
+    rec = Recorder(runner)
+    assert len(rec.law_rows) == 84 and not rec.bushing_markers
+    sd, cur = runner.mbs.systemData, exu.ConfigurationType.Current
+    rng = np.random.default_rng(7)
+    q = np.array(sd.GetODE2Coordinates(cur))
+    sd.SetODE2Coordinates(q + rng.uniform(-1e-3, 1e-3, q.shape), cur)
+    sd.SetODE2Coordinates_t(rng.normal(scale=0.5, size=q.shape), cur)
+    qa, qta, _ = runner.current_coordinates()
+    n = len(rec.law_rows)
+    F0, M0, FL, ML = (np.zeros((n, 3)) for _ in range(4))
+    bushing_loads_of_state(qa, qta, *rec.law, F0, M0, FL, ML)
+    out = exu.OutputVariableType
+    mbs = runner.mbs
+    for i, k in enumerate(rec.law_rows):
+        o = rec.joint_objs[k]
+        f = np.asarray(mbs.GetObjectOutput(o, out.ForceLocal))
+        m = np.asarray(mbs.GetObjectOutput(o, out.TorqueLocal))
+        J0 = np.asarray(mbs.GetMarkerOutput(mbs.GetObject(o)["markerNumbers"][0],
+                                            out.RotationMatrix)).reshape(3, 3)
+        scale = np.abs(f).max()
+        assert scale > 100
+        np.testing.assert_allclose(FL[i], f, atol=1e-10 * scale)
+        np.testing.assert_allclose(ML[i], m, atol=1e-10 * max(np.abs(m).max(), 1.0))
+        np.testing.assert_allclose(F0[i], J0 @ f, atol=1e-10 * scale)
+        np.testing.assert_allclose(M0[i], J0 @ m, atol=1e-10 * max(np.abs(m).max(), 1.0))

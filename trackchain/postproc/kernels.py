@@ -201,7 +201,7 @@ def _revolute_loads(Ab, lam, sel, jrows, H0, H1, F0, M0):
 
 
 @numba.njit(cache=True)
-def bushing_loads(R, Rt, Ab, Wb, sel, jrows, u0, u1, H0, H1, K, D, F0, M0):
+def bushing_loads(R, Rt, Ab, Wb, sel, jrows, u0, u1, H0, H1, K, D, F0, M0, FL, ML):
     """The bushings' loads on body 0 (the law of docs/model.md "Compliant pins", that of
     Exudyn's ObjectConnectorRigidBodySpringDamper): with J0 = A0 H0, J1 = A1 H1 the joint
     frames and p = R + A u the joint points, d = J0^T (p1 - p0), v = J0^T (p1_t - p0_t),
@@ -213,7 +213,9 @@ def bushing_loads(R, Rt, Ab, Wb, sel, jrows, u0, u1, H0, H1, K, D, F0, M0):
     (B, 3) body-frame angular velocities (a point's velocity R_t + A (w-bar x u), the
     global angular velocity A w-bar, as Exudyn evaluates them); sel (S,) the bushings'
     rows among the J joints, jrows (J, 2), u0, u1 (J, 3) body frames, H0, H1 (J, 3, 3); K,
-    D (6,) the diagonal stiffness and damping; into rows sel of F0, M0 (J, 3) global."""
+    D (6,) the diagonal stiffness and damping; into rows sel of F0, M0 (J, 3) global, and
+    of FL, ML (J, 3) the law's f and m in joint frame 0 (Exudyn's ForceLocal and
+    TorqueLocal; not J0^T F0, J0 being orthogonal only to the Euler parameters' norm)."""
     J0, J1, Rel = np.empty((3, 3)), np.empty((3, 3)), np.empty((3, 3))
     a0, a1, x, v, g, f, m = (np.empty(3), np.empty(3), np.empty(3), np.empty(3),
                              np.empty(3), np.empty(3), np.empty(3))
@@ -253,6 +255,8 @@ def bushing_loads(R, Rt, Ab, Wb, sel, jrows, u0, u1, H0, H1, K, D, F0, M0):
                                                + J0[2, i] * g[2])
         _mv(J0, f, F0[j])
         _mv(J0, m, M0[j])
+        for i in range(3):
+            FL[j, i], ML[j, i] = f[i], m[i]
 
 
 @numba.njit(cache=True)
@@ -343,16 +347,7 @@ def bushing_loads_of_state(q, qt, jrows, u0, u1, H0, H1, K, D, F0, M0, FL, ML):
         _omega_body(q[b, 3:7], qt[b, 3:7], W[b])
         for i in range(3):
             R[b, i], Rt[b, i] = q[b, i], qt[b, i]
-    bushing_loads(R, Rt, Ax, W, np.arange(J), jrows, u0, u1, H0, H1, K, D, F0, M0)
-    for j in range(J):
-        A = Ax[jrows[j, 0]]
-        for k in range(3):  # J0^T x, J0 = A H0
-            fl, ml = 0.0, 0.0
-            for i in range(3):
-                c = A[i, 0] * H0[j, 0, k] + A[i, 1] * H0[j, 1, k] + A[i, 2] * H0[j, 2, k]
-                fl += c * F0[j, i]
-                ml += c * M0[j, i]
-            FL[j, k], ML[j, k] = fl, ml
+    bushing_loads(R, Rt, Ax, W, np.arange(J), jrows, u0, u1, H0, H1, K, D, F0, M0, FL, ML)
 
 
 @numba.njit(cache=True)
@@ -383,7 +378,8 @@ def compact_step(q, qt, brows, ae, ae_index, rev, bus, lrows, jrows, u0, u1, H0,
         for i in range(5):
             lam[r, i] = ae[ae_index[5 * r + i]]
     _revolute_loads(Ab, lam, rev, jrows, H0, H1, F0, M0)
-    bushing_loads(R, Rt, Ax, W, bus, jrows, u0, u1, H0, H1, K, D, F0, M0)
+    bushing_loads(R, Rt, Ax, W, bus, jrows, u0, u1, H0, H1, K, D, F0, M0, np.empty((J, 3)),
+                  np.empty((J, 3)))
     for g in range(len(given)):
         for i in range(3):
             F0[given[g], i], M0[given[g], i] = Fg[g, i], Mg[g, i]
