@@ -72,20 +72,12 @@ def study_member(params: Params, seed: int, size: float = PERTURBATION_M) -> dic
                 "wall_s": time.perf_counter() - t0, "values": None}
 
 
-def _leaves(d: dict, prefix: str = "") -> dict[str, float]:
-    out = {}
-    for k, v in d.items():
-        name = f"{prefix}{k}"
-        if isinstance(v, dict):
-            out.update(_leaves(v, name + "."))
-        elif isinstance(v, (int, float)):
-            out[name] = float(v)
-    return out
-
-
 def distribution(members: list[dict]) -> dict:
     """Median, min and max over the completed members of every scalar value."""
-    rows = [_leaves(m["values"]) for m in members if m["values"] is not None]
+    from trackchain.app.sweep import _leaves
+
+    rows = [{k: float(v) for k, v in _leaves(m["values"]).items()
+             if isinstance(v, (int, float))} for m in members if m["values"] is not None]
     if not rows:
         return {}
     return {k: {"median": float(np.median([r[k] for r in rows])),

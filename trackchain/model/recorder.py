@@ -93,12 +93,17 @@ class Recorder:
         self.law_rows = np.flatnonzero(self.bushing & ~on_flex)
         self.bushing_markers = [(k, runner.mbs.GetObject(self.joint_objs[k])[
             "markerNumbers"][0]) for k in np.flatnonzero(self.bushing & on_flex)]
+        # each bushing's slot among the bushings (the records' "bushing_loads" rows)
+        slot = {int(k): i for i, k in enumerate(np.flatnonzero(self.bushing))}
+        self.law_slots = [slot[int(k)] for k in self.law_rows]
+        self.marker_slots = [slot[int(k)] for k, _ in self.bushing_markers]
         brow = {b: i for i, b in enumerate(top.moving_bodies)}
         self.law = None
         if len(self.law_rows):
             lr = self.law_rows
             p = runner.veh.params.pins
-            self.law = (np.array([[brow[int(jd["body0"][k])], brow[int(jd["body1"][k])]]
+            self.law = (np.arange(len(lr)),
+                        np.array([[brow[int(jd["body0"][k])], brow[int(jd["body1"][k])]]
                                   for k in lr], np.int64),
                         np.ascontiguousarray(jd["u0"][lr]), np.ascontiguousarray(jd["u1"][lr]),
                         np.ascontiguousarray(jd["H0"][lr]), np.ascontiguousarray(jd["H1"][lr]),
@@ -176,7 +181,6 @@ class Recorder:
             f_local[k] = mbs.GetObjectOutput(o, out.ForceLocal)
             m_local[k] = mbs.GetObjectOutput(o, out.TorqueLocal)
         bushing = np.zeros((int(self.bushing.sum()), 2, 3))
-        where = {int(k): i for i, k in enumerate(np.flatnonzero(self.bushing))}
         if self.law is not None:
             from trackchain.postproc.kernels import bushing_loads_of_state
 
@@ -184,15 +188,11 @@ class Recorder:
             F0, M0, FL, ML = (np.zeros((n, 3)) for _ in range(4))
             qa, qta = coords[0], coords[1]
             bushing_loads_of_state(qa, qta, *self.law, F0, M0, FL, ML)
-            rows = [where[int(k)] for k in self.law_rows]
-            bushing[rows, 0], bushing[rows, 1] = F0, M0
+            bushing[self.law_slots, 0], bushing[self.law_slots, 1] = F0, M0
             f_local[self.law_rows], m_local[self.law_rows] = FL, ML
-        for k, m0 in self.bushing_markers:  # on body 0: J0 f, J0 m
-            o = self.joint_objs[k]
-            f_local[k] = mbs.GetObjectOutput(o, out.ForceLocal)
-            m_local[k] = mbs.GetObjectOutput(o, out.TorqueLocal)
-            J0 = np.asarray(mbs.GetMarkerOutput(m0, out.RotationMatrix)).reshape(3, 3)
-            bushing[where[k]] = J0 @ f_local[k], J0 @ m_local[k]
+        rows, fl, ml, F0, M0 = self.exudyn_bushing_loads()
+        f_local[rows], m_local[rows] = fl, ml
+        bushing[self.marker_slots, 0], bushing[self.marker_slots, 1] = F0, M0
         self.t.append(t)
         self.records.append({
             "q": q, "qt": qt, "qtt": qtt,
@@ -207,6 +207,23 @@ class Recorder:
             "contact/force_peak": None if peak is None else peak[:, cols],
             "sprocket/angle": np.array(angle),
         })
+
+    def exudyn_bushing_loads(self) -> tuple[np.ndarray, ...]:
+        """The bushings on a flexible link's bore as Exudyn reports them now: their rows
+        among the joints (G,), ForceLocal and TorqueLocal (G, 3) and, through marker 0's
+        frame, the loads on body 0, global (G, 3)."""
+        import exudyn as exu
+
+        mbs, out = self.r.mbs, exu.OutputVariableType
+        rows = np.array([k for k, _ in self.bushing_markers], np.int64)
+        fl, ml, F0, M0 = (np.zeros((len(rows), 3)) for _ in range(4))
+        for i, (k, m0) in enumerate(self.bushing_markers):
+            o = self.joint_objs[k]
+            fl[i] = mbs.GetObjectOutput(o, out.ForceLocal)
+            ml[i] = mbs.GetObjectOutput(o, out.TorqueLocal)
+            J0 = np.asarray(mbs.GetMarkerOutput(m0, out.RotationMatrix)).reshape(3, 3)
+            F0[i], M0[i] = J0 @ fl[i], J0 @ ml[i]
+        return rows, fl, ml, F0, M0
 
     def _stacked(self, name: str, shape: tuple) -> np.ndarray:
         """The records' arrays ``name`` stacked (n, ...), or an empty (0, *shape)."""
@@ -331,15 +348,9 @@ class LoadRecorder:
             raise AssertionError("LoadRecorder: the contact arrays' links out of order")
         self.names = COMPACT_NAMES
         self.brows, self.ae_index = rec.rows.astype(np.int64), rec.ae_index.astype(np.int64)
-        # a bushing on a flexible link's bore: its loads read from Exudyn (the law in the
-        # kernel takes rigid bodies' joint points)
-        flex = set(runner.veh.flexible)
-        on_flex = np.array([b and (int(b0) in flex or int(b1) in flex) for b, b0, b1 in zip(
-            rec.bushing, jd["body0"], jd["body1"])], bool)
-        self.bus = np.flatnonzero(rec.bushing & ~on_flex).astype(np.int64)
-        self.given = np.flatnonzero(on_flex).astype(np.int64)
-        self.given_objs = [(rec.joint_objs[k], rec.r.mbs.GetObject(rec.joint_objs[k])[
-            "markerNumbers"][0]) for k in self.given]
+        # the bushings between rigid links by the kernel's law, those on a flexible link's
+        # bore read from Exudyn (as the recorder's)
+        self.bus = rec.law_rows.astype(np.int64)
         self.out = np.zeros((len(rec.links), len(COMPACT_NAMES), steps + 1))
         self.t: list[float] = []
 
@@ -349,17 +360,11 @@ class LoadRecorder:
         import exudyn as exu
 
         r = self.rec.r
-        mbs, out = r.mbs, exu.OutputVariableType
-        ae = np.asarray(mbs.systemData.GetAECoordinates(exu.ConfigurationType.Current))
-        cut = cut_forces(r)
-        Fg, Mg = np.zeros((len(self.given), 3)), np.zeros((len(self.given), 3))
-        for i, (o, m0) in enumerate(self.given_objs):
-            J0 = np.asarray(mbs.GetMarkerOutput(m0, out.RotationMatrix)).reshape(3, 3)
-            Fg[i] = J0 @ np.asarray(mbs.GetObjectOutput(o, out.ForceLocal))
-            Mg[i] = J0 @ np.asarray(mbs.GetObjectOutput(o, out.TorqueLocal))
-        self.setup.step(coords[0], coords[1], self.brows, ae, self.ae_index, cut,
+        ae = np.asarray(r.mbs.systemData.GetAECoordinates(exu.ConfigurationType.Current))
+        given, _, _, Fg, Mg = self.rec.exudyn_bushing_loads()
+        self.setup.step(coords[0], coords[1], self.brows, ae, self.ae_index, cut_forces(r),
                         cf.per_kind, cf.moments, self.out[:, :, len(self.t)], self.bus,
-                        self.given, Fg, Mg)
+                        given, Fg, Mg)
         self.t.append(t)
 
     def to_record(self) -> EveryStepLoads:

@@ -326,28 +326,31 @@ def _exudyn_rot(e, A):
 
 
 @numba.njit(cache=True)
-def _omega_body(e, d, w):
-    """Body angular velocity w (3,) = 2 G-bar(e) d of Euler parameters e and their rates d
-    (4,), e not normalised (as Exudyn evaluates it; kinematics.omega_body normalises)."""
-    w[0] = 2 * (-e[1] * d[0] + e[0] * d[1] + e[3] * d[2] - e[2] * d[3])
-    w[1] = 2 * (-e[2] * d[0] - e[3] * d[1] + e[0] * d[2] + e[1] * d[3])
-    w[2] = 2 * (-e[3] * d[0] + e[2] * d[1] - e[1] * d[2] + e[0] * d[3])
+def _omega_body(e, d, w, scale=1.0):
+    """Body angular velocity w (3,) = 2 G-bar(e) d / scale of Euler parameters e and their
+    rates d (4,): with scale 1 as Exudyn evaluates it (e not normalised), with scale |e|
+    as kinematics.omega_body (e normalised, d as given)."""
+    c = 2.0 / scale
+    w[0] = c * (-e[1] * d[0] + e[0] * d[1] + e[3] * d[2] - e[2] * d[3])
+    w[1] = c * (-e[2] * d[0] - e[3] * d[1] + e[0] * d[2] + e[1] * d[3])
+    w[2] = c * (-e[3] * d[0] + e[2] * d[1] - e[1] * d[2] + e[0] * d[3])
 
 
 @numba.njit(cache=True)
-def bushing_loads_of_state(q, qt, jrows, u0, u1, H0, H1, K, D, F0, M0, FL, ML):
-    """:func:`bushing_loads` of J bushings from the coordinates q, qt (nb, 7) (position,
-    Euler parameters and their rates, as Exudyn holds them) with jrows (J, 2) the bodies'
-    rows in them: the loads on body 0, global, into F0, M0 (J, 3) and in joint frame 0 (the
-    law's f and m, Exudyn's ForceLocal and TorqueLocal) into FL, ML (J, 3)."""
-    nb, J = q.shape[0], jrows.shape[0]
+def bushing_loads_of_state(q, qt, sel, jrows, u0, u1, H0, H1, K, D, F0, M0, FL, ML):
+    """:func:`bushing_loads` of the bushings sel (S,) (rows among J joints) from the
+    coordinates q, qt (nb, 7) (position, Euler parameters and their rates, as Exudyn holds
+    them) with jrows (J, 2) the bodies' rows in them: the loads on body 0, global, into rows
+    sel of F0, M0 (J, 3) and in joint frame 0 (the law's f and m, Exudyn's ForceLocal and
+    TorqueLocal) into FL, ML (J, 3)."""
+    nb = q.shape[0]
     Ax, R, Rt, W = np.empty((nb, 3, 3)), np.empty((nb, 3)), np.empty((nb, 3)), np.empty((nb, 3))
     for b in range(nb):
         _exudyn_rot(q[b, 3:7], Ax[b])
         _omega_body(q[b, 3:7], qt[b, 3:7], W[b])
         for i in range(3):
             R[b, i], Rt[b, i] = q[b, i], qt[b, i]
-    bushing_loads(R, Rt, Ax, W, np.arange(J), jrows, u0, u1, H0, H1, K, D, F0, M0, FL, ML)
+    bushing_loads(R, Rt, Ax, W, sel, jrows, u0, u1, H0, H1, K, D, F0, M0, FL, ML)
 
 
 @numba.njit(cache=True)
@@ -359,27 +362,23 @@ def compact_step(q, qt, brows, ae, ae_index, rev, bus, lrows, jrows, u0, u1, H0,
     recorded bodies' rows brows (B,) among them; the revolute joints rev (R,) (rows among
     the J joints) with their multipliers' indices ae_index (5 R,) in the algebraic
     coordinates ae, the bushings bus (S,) with the joint points u0, u1 (J, 3) and the law's
-    K, D (6,) (:func:`bushing_loads`); the joints given (G,) with their loads Fg, Mg (G, 3)
-    as they are (a bushing on a flexible link's bore, read from Exudyn); the others as
-    :func:`compact_loads`' for one record; the last three columns the links' body angular
-    velocity (kinematics.omega_body)."""
+    K, D (6,) (:func:`bushing_loads_of_state`); the joints given (G,) with their loads Fg,
+    Mg (G, 3) as they are (a bushing on a flexible link's bore, read from Exudyn); the
+    others as :func:`compact_loads`' for one record; the last three columns the links' body
+    angular velocity (kinematics.omega_body)."""
     B, J = len(brows), jrows.shape[0]
-    Ab, R, Rt, W = np.empty((B, 3, 3)), np.empty((B, 3)), np.empty((B, 3)), np.empty((B, 3))
-    Ax = np.empty((B, 3, 3))  # the bushings' law as Exudyn applies it
+    Ab = np.empty((B, 3, 3))
     for b in range(B):
         _rot(q[brows[b], 3:7], Ab[b])
-        _exudyn_rot(q[brows[b], 3:7], Ax[b])
-        for i in range(3):
-            R[b, i], Rt[b, i] = q[brows[b], i], qt[brows[b], i]
-        _omega_body(q[brows[b], 3:7], qt[brows[b], 3:7], W[b])
     F0, M0 = np.zeros((J, 3)), np.zeros((J, 3))
     lam = np.empty((len(rev), 5))
     for r in range(len(rev)):
         for i in range(5):
             lam[r, i] = ae[ae_index[5 * r + i]]
     _revolute_loads(Ab, lam, rev, jrows, H0, H1, F0, M0)
-    bushing_loads(R, Rt, Ax, W, bus, jrows, u0, u1, H0, H1, K, D, F0, M0, np.empty((J, 3)),
-                  np.empty((J, 3)))
+    if len(bus):  # the law as Exudyn applies it, on the recorded bodies' coordinates
+        bushing_loads_of_state(q[brows], qt[brows], bus, jrows, u0, u1, H0, H1, K, D, F0, M0,
+                               np.empty((J, 3)), np.empty((J, 3)))
     for g in range(len(given)):
         for i in range(3):
             F0[given[g], i], M0[given[g], i] = Fg[g, i], Mg[g, i]
@@ -387,11 +386,8 @@ def compact_step(q, qt, brows, ae, ae_index, rev, bus, lrows, jrows, u0, u1, H0,
                 arm_front, u_end, out)
     for li in range(len(lrows)):
         e, d = q[brows[lrows[li]], 3:7], qt[brows[lrows[li]], 3:7]
-        n = math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2 + e[3] ** 2)
-        e0, e1, e2, e3 = e[0] / n, e[1] / n, e[2] / n, e[3] / n
-        out[li, 30] = 2 * (-e1 * d[0] + e0 * d[1] + e3 * d[2] - e2 * d[3])
-        out[li, 31] = 2 * (-e2 * d[0] - e3 * d[1] + e0 * d[2] + e1 * d[3])
-        out[li, 32] = 2 * (-e3 * d[0] + e2 * d[1] - e1 * d[2] + e0 * d[3])
+        _omega_body(e, d, out[li, 30:33], math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2
+                                                     + e[3] ** 2))
 
 
 def sn_vector(sn: Fatigue) -> np.ndarray:
