@@ -103,3 +103,16 @@ def test_held_load_is_exact_for_loads_constant_over_each_interval():
     np.testing.assert_allclose(P2, ref2, rtol=0, atol=1e-12 * np.abs(ref2).max())
     with pytest.raises(ValueError, match="load = 'cubic'"):
         duhamel_recursive(t[1] - t[0], Q, W, Z, load="cubic")
+
+
+@pytest.mark.parametrize("load", ["held", "linear"])
+def test_the_compiled_recurrence_is_the_numpy_one_to_the_last_bit(load):
+    """duhamel_recursive(compiled=True), the streamed stress's loop, against its numpy loop."""
+    rng = np.random.default_rng(4)
+    Q = rng.normal(size=(500, 12))
+    w, z = rng.uniform(1e3, 1e5, 12), rng.uniform(1e-3, 0.1, 12)
+    P0, V0 = rng.normal(size=12), rng.normal(size=12)
+    a = duhamel_recursive(2.5e-4, Q, w, z, P0, V0, load=load)
+    b = duhamel_recursive(2.5e-4, Q, w, z, P0, V0, load=load, compiled=True)
+    np.testing.assert_array_equal(a[0], b[0])
+    np.testing.assert_array_equal(a[1], b[1])

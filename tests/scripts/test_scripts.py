@@ -416,3 +416,26 @@ def test_terrain_changes_small(tmp_path, capsys):
                                          "--workers", "1", "--out", str(out), "--merge"]) == 0
     assert list(json.loads(out.read_text())["configurations"]) == ["ISO 8608 E", "flat"]
     assert load("terrain_changes").main(["--only", "mud", "--out", str(out)]) == 2
+
+
+def test_duty_cycle_study_small(tmp_path, capsys, tiny_duty):
+    """restart: the chunked, one-solve and perturbed runs side by side; summary of a tiny
+    finished run (its convergence snapshots and cost); a folder without life.json refused."""
+    mod = load("duty_cycle_study")
+    out = tmp_path / "d.json"
+    assert mod.main(["restart", "--t-end", "0.01", "--chunk", "0.005", "--seeds", "1",
+                     "--out", str(out)]) == 0
+    r = json.loads(out.read_text())["restart"]
+    v = r["values"]["chassis_speed_last_0.5s_mps"]
+    assert v["chunked"] != v["one_solve"]  # the restart changes the run after one chunk
+    run = tiny_duty[1]
+    assert mod.main(["summary", str(run), "--out", str(out)]) == 0
+    data = json.loads(out.read_text())
+    assert set(data) == {"restart", "summary"}
+    seg = data["summary"]["segments"]["flat-m0"]
+    assert seg["completed"] and len(seg["convergence"]["counted_s"]) == 4
+    assert len(seg["convergence"]["median_link_damage_per_km"]) == 4
+    assert set(data["summary"]["segments"]) == {"flat-m0", "rough-m0"}
+    assert (run / "report.html").is_file() and (run / "figures" / "hot_spots.png").is_file()
+    assert mod.main(["summary", str(tmp_path), "--out", str(out)]) == 2
+    assert "life.json" in capsys.readouterr().err

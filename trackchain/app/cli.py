@@ -291,11 +291,13 @@ def build_parser() -> argparse.ArgumentParser:
     _add_postprocess(sub)
     _add_figures(sub)
     _add_reproduce(sub)
+    from trackchain.app.duty.cli import add_duty_cycle
     from trackchain.app.export_vtk import add_export_vtk
     from trackchain.app.sweep import add_sweep
 
     add_export_vtk(sub)
     add_sweep(sub)
+    add_duty_cycle(sub)
     return parser
 
 

@@ -121,6 +121,25 @@ def perturb_initial_state(r: Runner, perturbation: Perturbation) -> np.ndarray:
     return shift
 
 
+def begin_step(r: Runner, k: int, h: float, t_next: float, take_record) -> str:
+    """The pre-step work of the step from k h to ``t_next`` s (Exudyn's pre-step function,
+    the state still at k h): the state read once, the record of it taken
+    (``take_record(k, coords)``), the drive set for the step's end and the contact forces
+    set for the step. Returns "" or, for a state that is not finite, the failure's message."""
+    t0 = time.perf_counter()
+    coords = r.current_coordinates()  # read once a step, for the contact and records
+    s = r.body_states(h, coords)  # predicted to the step's end; finite iff the state is
+    r.timing["state"] += time.perf_counter() - t0
+    if not (np.all(np.isfinite(s.R)) and np.all(np.isfinite(s.v))):
+        return (f"state not finite at t = {k * h:.5f} s (step {k}); likely cause: contact "
+                "penetration too deep for the step size (reduce dt)")
+    r.settle_applied(coords)  # implicit coupling: the forces that acted at k h
+    take_record(k, coords)
+    set_drive(r.veh, t_next)  # the drive constraint holds at the step's end
+    r.apply_contact(s, h, coords)
+    return ""
+
+
 def run(params: Params, t_end: float | None = None, dt: float | None = None,
         progress: bool = True, runner: Runner | None = None,
         newton: dict | None = None, perturbation: Perturbation | None = None) -> RunResult:
@@ -180,19 +199,9 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
             state["fail"] = f"interrupted ({stop.name}) at t = {k * h:.5f} s"
             return False
         try:
-            t0 = time.perf_counter()
-            coords = r.current_coordinates()  # read once a step, for the contact and records
-            s = r.body_states(h, coords)  # predicted to the step's end; finite iff the state is
-            r.timing["state"] += time.perf_counter() - t0
-            if not (np.all(np.isfinite(s.R)) and np.all(np.isfinite(s.v))):
-                state["fail"] = (f"state not finite at t = {k * h:.5f} s (step {k}); likely "
-                                 "cause: contact penetration too deep for the step size "
-                                 "(reduce dt)")
+            state["fail"] = begin_step(r, k, h, t_next, take_record)
+            if state["fail"]:
                 return False
-            r.settle_applied(coords)  # implicit coupling: the forces that acted at k h
-            take_record(k, coords)
-            set_drive(r.veh, t_next)  # the drive constraint holds at the step's end
-            r.apply_contact(s, h, coords)
         except KeyboardInterrupt:
             state["fail"] = f"interrupted by the user (Ctrl-C) at t = {k * h:.5f} s"
             return False

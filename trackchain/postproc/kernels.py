@@ -13,6 +13,7 @@ tests/postproc/test_kernels.py checks them against those to round-off.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -54,11 +55,19 @@ def _signed(sx, sy, sz, txy, tyz, tzx, vm, kind):
 @numba.njit(cache=True, inline="always")
 def _cycle(rng, mean, count, sn, res):
     """Add one rainflow cycle to res = [damage, damage without cut-off, peak amplitude,
-    damaging cycles]; sn = [S_ref, N_ref, slope, cut-off, goodman (0/1), R_m]."""
+    damaging cycles]; sn = [S_ref, N_ref, slope, cut-off, goodman (0/1), R_m, whole slope
+    (0/1)]."""
     amp = 0.5 * rng
     if sn[4] > 0 and mean > 0:
         amp = amp / (1.0 - mean / sn[5]) if mean < sn[5] else np.inf
-    d = count * (amp / sn[0]) ** sn[2] / sn[1]
+    x = amp / sn[0]
+    if sn[6] > 0:  # a whole slope: products, not pow (a cycle a sample or two in the runs)
+        p = x
+        for _ in range(int(sn[2]) - 1):
+            p *= x
+    else:
+        p = x ** sn[2]
+    d = count * p / sn[1]
     res[1] += d
     if amp > res[2]:
         res[2] = amp
@@ -89,20 +98,82 @@ def _push(x, stack, top, start, sn, res):
     return top, start
 
 
+@numba.njit(cache=True, inline="always")
+def _push4(x, stack, top, sn, res):
+    """Push reversal x on the stack and count the full cycles it closes by the four-point
+    rule (x2, x3 close when |x2 - x3| <= |x1 - x2| and <= |x3 - x4|): what stays is the
+    residue, which another part of the history can continue. Full cycles and the residue's
+    ASTM count are the ASTM count of the whole (McInnes & Meehan 2008); returns the new top."""
+    stack[top] = x
+    top += 1
+    while top >= 4:
+        y = abs(stack[top - 3] - stack[top - 2])
+        if y > abs(stack[top - 4] - stack[top - 3]) or y > abs(stack[top - 2] - stack[top - 1]):
+            break
+        _cycle(y, 0.5 * (stack[top - 3] + stack[top - 2]), 1.0, sn, res)
+        stack[top - 3] = stack[top - 1]
+        top -= 2
+    return top
+
+
+@numba.njit(cache=True, inline="always")
+def _feed(x, stack, top, start, cand, d, n_distinct, sn, r, four):
+    """One sample x of a history into the count: reversals found (fatigue.turning_points'
+    rule: plateaus merged, the first point kept) and pushed by the ASTM three-point rule
+    (``four`` False) or the four-point rule; returns (top, start, cand, d, n_distinct)."""
+    if n_distinct == 0:  # the first point
+        if four:
+            top = _push4(x, stack, top, sn, r)
+        else:
+            top, start = _push(x, stack, top, start, sn, r)
+        return top, start, x, d, 1
+    if x == cand:  # a plateau
+        return top, start, cand, d, n_distinct
+    dn = x - cand
+    if n_distinct >= 2 and d * dn < 0:  # cand was a reversal
+        if four:
+            top = _push4(cand, stack, top, sn, r)
+        else:
+            top, start = _push(cand, stack, top, start, sn, r)
+    return top, start, x, dn, n_distinct + 1
+
+
+@numba.njit(cache=True, inline="always")
+def _finish(stack, top, start, cand, n_distinct, sn, r):
+    """The end of a history counted by the three-point rule: its last point pushed, the
+    residue stack[start:top] counted as half cycles (ASTM E1049-85, as ``rainflow``)."""
+    if n_distinct >= 2:  # the last point
+        top, start = _push(cand, stack, top, start, sn, r)
+    for i in range(start, top - 1):  # the residue: half cycles
+        _cycle(abs(stack[i] - stack[i + 1]), 0.5 * (stack[i] + stack[i + 1]), 0.5, sn, r)
+
+
 @numba.njit(cache=True, parallel=True)
-def _elements(s, peak, res, sn, kind, fatigue, n_blocks):
+def _elements(s, peak, res, sn, kind, fatigue, n_blocks, st_stack, st_top, st_cand, st_d,
+              st_n, four, need):
     """s (6 ne, n_t): each element's six stress histories as rows. One pass over each
     element's history: its peak von Mises and, with ``fatigue``, the counted scalar's
-    reversals (fatigue.turning_points' rule: plateaus merged, the first and last points
-    kept) pushed on the rainflow stack as they are found; the elements shared among
-    ``n_blocks`` threads."""
+    reversals pushed on the rainflow stack as they are found (``_feed``); the elements
+    shared among ``n_blocks`` threads. ``four`` False: the whole history, ASTM's
+    three-point rule, ended here (its last point and residue counted). ``four`` True: a
+    part of a history, counted by the four-point rule from the state of the parts before
+    (per element the open stack st_stack[e, :st_top[e]], the last distinct point st_cand,
+    the last difference st_d, the distinct points so far st_n; zero for a fresh history)
+    and the state written back, need[e] its stack's length (not written where it exceeds
+    st_stack's columns: the caller grows them)."""
     n_t, ne = s.shape[1], s.shape[0] // 6
+    cap = st_stack.shape[1]
     for blk in numba.prange(n_blocks):
-        stack = np.empty(n_t + 1)
+        stack = np.empty(cap + n_t + 1)
         for e in range(blk, ne, n_blocks):
             pk = peak[e]
             top, start, n_distinct = 0, 0, 0
             cand, d = 0.0, 0.0
+            if fatigue and four:
+                top, n_distinct = st_top[e], st_n[e]
+                for i in range(top):
+                    stack[i] = st_stack[e, i]
+                cand, d = st_cand[e], st_d[e]
             r = res[e]
             for t in range(n_t):
                 sx, sy, sz = float(s[6 * e, t]), float(s[6 * e + 1, t]), float(s[6 * e + 2, t])
@@ -112,27 +183,78 @@ def _elements(s, peak, res, sn, kind, fatigue, n_blocks):
                                + 3.0 * (txy ** 2 + tyz ** 2 + tzx ** 2))
                 if vm > pk:
                     pk = vm
-                if not fatigue:
-                    continue
-                x = _signed(sx, sy, sz, txy, tyz, tzx, vm, kind)
-                if n_distinct == 0:  # the first point
-                    top, start = _push(x, stack, top, start, sn, r)
-                    cand, n_distinct = x, 1
-                    continue
-                if x == cand:  # a plateau
-                    continue
-                dn = x - cand
-                if n_distinct >= 2 and d * dn < 0:  # cand was a reversal
-                    top, start = _push(cand, stack, top, start, sn, r)
-                d, cand = dn, x
-                n_distinct += 1
+                if fatigue:
+                    x = _signed(sx, sy, sz, txy, tyz, tzx, vm, kind)
+                    top, start, cand, d, n_distinct = _feed(x, stack, top, start, cand, d,
+                                                            n_distinct, sn, r, four)
             if fatigue:
-                if n_distinct >= 2:  # the last point
-                    top, start = _push(cand, stack, top, start, sn, r)
-                for i in range(start, top - 1):  # the residue: half cycles
-                    _cycle(abs(stack[i] - stack[i + 1]), 0.5 * (stack[i] + stack[i + 1]),
-                           0.5, sn, r)
+                if not four:
+                    _finish(stack, top, start, cand, n_distinct, sn, r)
+                else:
+                    need[e] = top
+                    if top <= cap:
+                        for i in range(top):
+                            st_stack[e, i] = stack[i]
+                    st_top[e], st_n[e], st_cand[e], st_d[e] = top, n_distinct, cand, d
             peak[e] = pk
+
+
+@numba.njit(cache=True, parallel=True)
+def _residues(st_stack, st_top, st_cand, st_n, sn, full, res, out, out_n, n_blocks):
+    """Each element's open count ended now, on copies: its last point pushed by the
+    four-point rule (``full`` (ne, 4), a copy of the counts, then holds the full cycles)
+    leaves the residue (written to out[e, :out_n[e]] where it fits; out_n its length),
+    whose ASTM count (the three-point rule and its half cycles) added to the full cycles
+    gives ``res``: the whole history's ASTM count."""
+    ne, cap = st_stack.shape
+    for blk in numba.prange(n_blocks):
+        stack = np.empty(cap + 1)
+        astm = np.empty(cap + 1)
+        for e in range(blk, ne, n_blocks):
+            top = st_top[e]
+            for i in range(top):
+                stack[i] = st_stack[e, i]
+            if st_n[e] >= 2:  # the last point
+                top = _push4(st_cand[e], stack, top, sn, full[e])
+            out_n[e] = top
+            if top <= out.shape[1]:
+                for i in range(top):
+                    out[e, i] = stack[i]
+            r = res[e]
+            for j in range(4):
+                r[j] = full[e, j]
+            t3, s3, c3, d3, n3 = 0, 0, 0.0, 0.0, 0
+            for i in range(top):
+                t3, s3, c3, d3, n3 = _feed(stack[i], astm, t3, s3, c3, d3, n3, sn, r, False)
+            _finish(astm, t3, s3, c3, n3, sn, r)
+
+
+@numba.njit(cache=True)
+def _join(values, lengths, sn, res, out, out_n, astm_end):
+    """Per element e the sequences values[k, e, :lengths[k, e]] (k the parts, in order)
+    joined and counted by the four-point rule into res[e] (ne, 4), the residue written to
+    out[e, :out_n[e]] (its columns at least the lengths' sum); with ``astm_end`` the
+    residue's ASTM count added (the joined history ended)."""
+    n_parts, ne = lengths.shape
+    stack = np.empty(out.shape[1] + 1)
+    astm = np.empty(out.shape[1] + 1)
+    for e in range(ne):
+        top, start, cand, d, nd = 0, 0, 0.0, 0.0, 0
+        r = res[e]
+        for k in range(n_parts):
+            for i in range(lengths[k, e]):
+                top, start, cand, d, nd = _feed(values[k, e, i], stack, top, start, cand, d,
+                                                nd, sn, r, True)
+        if nd >= 2:
+            top = _push4(cand, stack, top, sn, r)
+        out_n[e] = top
+        for i in range(top):
+            out[e, i] = stack[i]
+        if astm_end:
+            t3, s3, c3, d3, n3 = 0, 0, 0.0, 0.0, 0
+            for i in range(top):
+                t3, s3, c3, d3, n3 = _feed(stack[i], astm, t3, s3, c3, d3, n3, sn, r, False)
+            _finish(astm, t3, s3, c3, n3, sn, r)
 
 
 @numba.njit(cache=True, inline="always")
@@ -390,11 +512,24 @@ def compact_step(q, qt, brows, ae, ae_index, rev, bus, lrows, jrows, u0, u1, H0,
                                                      + e[3] ** 2))
 
 
+@numba.njit(cache=True)
+def duhamel_loop(P, V, Q, a11, a12, a21, a22, b11, b12, b21, b22):
+    """modal_response.duhamel_recursive's recurrence over Q (n_t, n) into P, V (n_t, n)
+    (rows 0 given), in its order of operations."""
+    for i in range(Q.shape[0] - 1):
+        for j in range(Q.shape[1]):
+            p, v, q0, q1 = P[i, j], V[i, j], Q[i, j], Q[i + 1, j]
+            P[i + 1, j] = a11[j] * p + a12[j] * v + b11[j] * q0 + b12[j] * q1
+            V[i + 1, j] = a21[j] * p + a22[j] * v + b21[j] * q0 + b22[j] * q1
+
+
 def sn_vector(sn: Fatigue) -> np.ndarray:
-    """The S-N curve as the kernels take it: [S_ref, N_ref, slope, cut-off, goodman, R_m]."""
+    """The S-N curve as the kernels take it: [S_ref, N_ref, slope, cut-off, goodman, R_m,
+    whole slope]."""
+    whole = float(sn.slope == int(sn.slope) and 1 <= sn.slope <= 32)
     return np.array([sn.reference_amplitude, sn.reference_cycles, sn.slope,
                      sn.cutoff_amplitude, float(sn.mean_stress_correction == "goodman"),
-                     sn.ultimate_strength])
+                     sn.ultimate_strength, whole])
 
 
 def element_peaks_and_damage(s_rows: np.ndarray, sn: Fatigue | None = None,
@@ -410,9 +545,115 @@ def element_peaks_and_damage(s_rows: np.ndarray, sn: Fatigue | None = None,
     ne = s.shape[0] // 6
     peak, res = np.zeros(ne), np.zeros((ne, 4))
     kind = _MEASURE[measure or (sn.measure if sn is not None else FATIGUE_MEASURES[0])]
-    _elements(s, peak, res, sn_vector(sn) if sn is not None else np.ones(6), kind,
-              sn is not None, max(1, min(numba.get_num_threads(), ne)))
+    st = RainflowState(ne, cap=0)
+    _elements(s, peak, res, sn_vector(sn) if sn is not None else np.ones(7), kind,
+              sn is not None, _blocks(ne), *st.arrays(), False, st.need)
     return peak, (res if sn is not None else None)
+
+
+def _blocks(ne: int) -> int:
+    return max(1, min(numba.get_num_threads(), ne))
+
+
+class RainflowState:
+    """The open rainflow count of ``ne`` elements' histories between parts of them (the
+    kernels' per-element state: the open stack (ne, cap), its length, the last distinct
+    point, the last difference, the distinct points so far), and their peaks and counts so
+    far (ne,), (ne, 4) as :func:`element_peaks_and_damage`'s."""
+
+    def __init__(self, ne: int, cap: int = 64) -> None:
+        self.stack = np.zeros((ne, cap))
+        self.top = np.zeros(ne, np.int64)
+        self.cand = np.zeros(ne)
+        self.d = np.zeros(ne)
+        self.n = np.zeros(ne, np.int64)
+        self.need = np.zeros(ne, np.int64)
+        self.peak = np.zeros(ne)
+        self.res = np.zeros((ne, 4))
+
+    def arrays(self) -> tuple:
+        return self.stack, self.top, self.cand, self.d, self.n
+
+    def copy(self) -> RainflowState:
+        out = RainflowState.__new__(RainflowState)
+        out.__dict__.update({k: v.copy() for k, v in self.__dict__.items()})
+        return out
+
+    def grow(self, cap: int) -> None:
+        """Room for stacks of ``cap`` points (the stored ones kept)."""
+        old = self.stack
+        self.stack = np.zeros((len(old), cap))
+        self.stack[:, :old.shape[1]] = old
+
+    def ended(self, sn: Fatigue) -> Ended:
+        """As if every history ended after the parts fed so far (the state unchanged)."""
+        full, ne = self.res.copy(), len(self.res)
+        res = np.zeros_like(full)
+        out, out_n = np.zeros((ne, self.stack.shape[1] + 1)), np.zeros(ne, np.int64)
+        _residues(self.stack, self.top, self.cand, self.n, sn_vector(sn), full, res, out,
+                  out_n, _blocks(ne))
+        return Ended(res, full, out[:, :max(1, int(out_n.max(initial=0)))], out_n)
+
+
+@dataclass(frozen=True)
+class Ended:
+    """A count ended: the ASTM counts (ne, 4) (the whole history's), the four-point full
+    cycles' counts among them (ne, 4) (columns 0, 1, 3 add over histories joined, column
+    2 is a maximum), and the residue (ne, m) with its lengths (ne,): the turning points that
+    close no full cycle, which a history joined after this one continues
+    (:func:`join_residues`)."""
+
+    counts: np.ndarray
+    full: np.ndarray
+    residue: np.ndarray
+    residue_n: np.ndarray
+
+
+def join_residues(residues: list[tuple[np.ndarray, np.ndarray]], sn: Fatigue,
+                  end: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The cycles that close across the parts' boundaries when histories are joined in the
+    order given: ``residues`` one (values (ne, m_k), lengths (ne,)) per history (each as
+    :meth:`RainflowState.ended`'s residue, residue_n), counted joined by the four-point rule; with
+    ``end`` the joined residue's ASTM count added (the joined history ends). The counts
+    (ne, 4) and the joined residue (ne, m), its lengths (ne,). The full cycles of each
+    history plus these are the ASTM count of the joined history (tests/postproc/
+    test_streaming.py, against ``rainflow`` on the joined history)."""
+    ne = len(residues[0][1])
+    m = max(v.shape[1] for v, _ in residues)
+    values = np.zeros((len(residues), ne, m))
+    lengths = np.zeros((len(residues), ne), np.int64)
+    for k, (v, n) in enumerate(residues):
+        values[k, :, :v.shape[1]] = v
+        lengths[k] = n
+    res = np.zeros((ne, 4))
+    out, out_n = np.zeros((ne, int(lengths.sum(0).max(initial=0)) + 1)), np.zeros(ne, np.int64)
+    _join(values, lengths, sn_vector(sn), res, out, out_n, end)
+    return res, out[:, :max(1, int(out_n.max(initial=0)))], out_n
+
+
+def stream_peaks_and_damage(s_rows: np.ndarray, state: RainflowState, sn: Fatigue,
+                            measure: str | None = None) -> None:
+    """Feed the next part of the histories s_rows (6 ne, n_t) Pa to ``state`` (in place):
+    the peaks as :func:`element_peaks_and_damage`'s over the parts joined (to the last bit),
+    the rainflow counts by the four-point rule, whose full cycles and residue
+    (:meth:`RainflowState.ended`) give its ASTM count to round-off (the sums' order
+    differs). A stack longer than the state holds grows it and counts the part again from
+    a copy: the result does not depend on the parts' lengths."""
+    s = np.ascontiguousarray(s_rows)
+    if s.dtype not in (np.float32, np.float64):
+        s = s.astype(float)
+    ne = s.shape[0] // 6
+    kind = _MEASURE[measure or sn.measure]
+    before = state.copy()
+    while True:
+        _elements(s, state.peak, state.res, sn_vector(sn), kind, True, _blocks(ne),
+                  *state.arrays(), True, state.need)
+        need = int(state.need.max(initial=0))
+        if need <= state.stack.shape[1]:
+            return
+        cap = max(need, 2 * state.stack.shape[1])
+        state.__dict__.update(before.copy().__dict__)
+        state.grow(cap)
 
 
 def element_rows(s: np.ndarray) -> np.ndarray:
