@@ -230,21 +230,24 @@ def _residues(st_stack, st_top, st_cand, st_n, sn, full, res, out, out_n, n_bloc
 
 
 @numba.njit(cache=True)
-def _join(values, lengths, sn, res, out, out_n, astm_end):
+def _join(values, lengths, sn, res, out, out_n, astm_end, from_part):
     """Per element e the sequences values[k, e, :lengths[k, e]] (k the parts, in order)
-    joined and counted by the four-point rule into res[e] (ne, 4), the residue written to
+    joined and counted by the four-point rule into res[e] (ne, 4), the cycles closed while
+    the parts before ``from_part`` are fed left out; the residue written to
     out[e, :out_n[e]] (its columns at least the lengths' sum); with ``astm_end`` the
     residue's ASTM count added (the joined history ended)."""
     n_parts, ne = lengths.shape
     stack = np.empty(out.shape[1] + 1)
     astm = np.empty(out.shape[1] + 1)
+    skipped = np.zeros(4)
     for e in range(ne):
         top, start, cand, d, nd = 0, 0, 0.0, 0.0, 0
-        r = res[e]
         for k in range(n_parts):
+            r = res[e] if k >= from_part else skipped
             for i in range(lengths[k, e]):
                 top, start, cand, d, nd = _feed(values[k, e, i], stack, top, start, cand, d,
                                                 nd, sn, r, True)
+        r = res[e]
         if nd >= 2:
             top = _push4(cand, stack, top, sn, r)
         out_n[e] = top
@@ -610,11 +613,13 @@ class Ended:
 
 
 def join_residues(residues: list[tuple[np.ndarray, np.ndarray]], sn: Fatigue,
-                  end: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  end: bool = True, from_part: int = 0
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The cycles that close across the parts' boundaries when histories are joined in the
-    order given: ``residues`` one (values (ne, m_k), lengths (ne,)) per history (each as
-    :meth:`RainflowState.ended`'s residue, residue_n), counted joined by the four-point rule; with
-    ``end`` the joined residue's ASTM count added (the joined history ends). The counts
+    order given (those closed while feeding parts from ``from_part`` on): ``residues`` one
+    (values (ne, m_k), lengths (ne,)) per history (each as :meth:`RainflowState.ended`'s
+    residue, residue_n), counted joined by the four-point rule; with ``end`` the joined
+    residue's ASTM count added (the joined history ends). The counts
     (ne, 4) and the joined residue (ne, m), its lengths (ne,). The full cycles of each
     history plus these are the ASTM count of the joined history (tests/postproc/
     test_streaming.py, against ``rainflow`` on the joined history)."""
@@ -627,7 +632,7 @@ def join_residues(residues: list[tuple[np.ndarray, np.ndarray]], sn: Fatigue,
         lengths[k] = n
     res = np.zeros((ne, 4))
     out, out_n = np.zeros((ne, int(lengths.sum(0).max(initial=0)) + 1)), np.zeros(ne, np.int64)
-    _join(values, lengths, sn_vector(sn), res, out, out_n, end)
+    _join(values, lengths, sn_vector(sn), res, out, out_n, end, from_part)
     return res, out[:, :max(1, int(out_n.max(initial=0)))], out_n
 
 

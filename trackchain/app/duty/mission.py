@@ -30,7 +30,14 @@ from pathlib import Path
 import numpy as np
 
 import trackchain
-from trackchain.app.duty.segment import RESULT, Job, closed_damage, read_status, run_segment
+from trackchain.app.duty.segment import (
+    RESULT,
+    Job,
+    closed_damage,
+    finite_json,
+    read_status,
+    run_segment,
+)
 from trackchain.app.duty.spec import Mission, mission_from_dict, read_mission
 from trackchain.errors import InputError
 from trackchain.io.files import atomic_path, write_json
@@ -201,19 +208,6 @@ def run_mission(file, out, ensemble: int | None = None, workers: int = 2,
 
 
 # ------------------------------------------------------------------------------ the life
-def finite_json(x):
-    """``x`` with every infinite or NaN float as None, for JSON that other tools read: a
-    life of None is infinite (no damage counted), a damage of None infinite (a cycle's mean
-    at or above R_m under Goodman: the life there is 0)."""
-    if isinstance(x, dict):
-        return {k: finite_json(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [finite_json(v) for v in x]
-    if isinstance(x, float) and not np.isfinite(x):
-        return None
-    return x
-
-
 def _load(job: Job) -> dict:
     with np.load(job.folder / RESULT) as z:
         return {k: z[k] for k in z.files}
@@ -222,14 +216,12 @@ def _load(job: Job) -> dict:
 def boundary_damage(residues: list[tuple[np.ndarray, np.ndarray]], sn) -> np.ndarray:
     """The counts (E, 4) of the cycles that close across the segments' boundaries once per
     mission block: the segments' residues (values (E, m), lengths (E,)) joined in order,
-    twice (the mission repeated), less those of one pass."""
+    twice (the mission repeated), the cycles the second pass closes."""
     from trackchain.postproc.kernels import join_residues
 
-    once, _, _ = join_residues(residues, sn, end=False)
-    twice, _, _ = join_residues(residues + residues, sn, end=False)
-    out = twice - once
-    out[:, 2] = twice[:, 2]
-    return np.maximum(out, 0.0)
+    second, _, _ = join_residues(residues + residues, sn, end=False,
+                                 from_part=len(residues))
+    return second
 
 
 def member_life(mission: Mission, members: list[dict], statuses: list[dict],

@@ -49,7 +49,7 @@ def life_tables(life: dict) -> list[Table]:
         Row("cycles across the segments' boundaries", "",
             f"{100 * w['boundary_share_of_damage']:.2g} % of the weakest location's damage "
             f"(once per {life['block_km']:g} km block)" if w["boundary_share_of_damage"]
-            is not None else "not a share of an infinite damage")],
+            is not None else "no share: the weakest place's damage is infinite or none")],
         note=f"Stress: {life['stress']}. Every one of the {life['links']} links' "
         f"{life['elements']} elements counted. Start-up transient excluded from each run: "
         f"{life['transient']} (auto: the drive's settling and ramp, then 1.2 v / (mu g), "

@@ -29,6 +29,7 @@ from trackchain.io.files import atomic_path, write_json
 from trackchain.params import Params
 
 CHECKPOINT, RESULT, SEGMENT_JSON = "checkpoint.pkl", "result.npz", "segment.json"
+MIN_DISTANCE_M = 1e-3  # m a segment's counted window must drive (a damage per km needs it)
 
 
 @dataclass(frozen=True)
@@ -214,6 +215,11 @@ def run_segment(job: Job, progress: bool = False) -> dict:
         bar.close()
     wall = wall_before + time.perf_counter() - t_run
     ok = run.ok and run.done >= run.steps
+    moved = _distance(np.concatenate(chassis), job.transient)[0] if chassis else 0.0
+    if ok and moved < MIN_DISTANCE_M:
+        ok = False  # no damage per km of a vehicle that did not move
+        run.message = (f"the chassis drove {moved:.3g} m in the counted window (less than "
+                       f"{MIN_DISTANCE_M:g} m): no damage per km; stuck, or a speed too low")
     if ok:
         res = stream.result()
         with atomic_path(folder / RESULT) as tmp, open(tmp, "wb") as f:
@@ -251,8 +257,21 @@ def _status(job: Job, run, completed: bool, message: str, chassis: list, snaps: 
         "checkpoint_MB": ((job.folder / CHECKPOINT).stat().st_size / 1e6
                           if (job.folder / CHECKPOINT).is_file() else None),
         "speed_check": speed_check(ch, job.transient),
-        "snapshots": snaps,
+        "snapshots": finite_json(snaps),
     }
+
+
+def finite_json(x):
+    """``x`` with every infinite or NaN float as None, for JSON that other tools read: a
+    life of None is infinite (no damage counted), a damage of None infinite (a cycle's mean
+    at or above R_m under Goodman: the life there is 0)."""
+    if isinstance(x, dict):
+        return {k: finite_json(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [finite_json(v) for v in x]
+    if isinstance(x, float) and not np.isfinite(x):
+        return None
+    return x
 
 
 def speed_check(chassis: np.ndarray, transient: float) -> dict | None:

@@ -139,11 +139,16 @@ class Mission:
 
     @property
     def digest(self) -> str:
-        """The hash of the duty-cycle file and of the parameters it runs with."""
+        """The hash of the duty-cycle file, of the parameters it runs with and of its
+        measured profiles' files."""
         from trackchain.params import to_toml
 
         h = hashlib.sha256(self.text.encode())
         h.update(to_toml(self.params).encode())
+        for seg in self.segments:  # a measured road's samples, not only its path
+            kind, _, value = seg.terrain.partition(":")
+            if kind == "profile" and Path(value).is_file():
+                h.update(Path(value).read_bytes())
         return h.hexdigest()[:16]
 
 

@@ -103,9 +103,14 @@ def convergence(snaps: list[dict]) -> dict:
     primary measure), the weakest link's, the named elements' largest over the links, the
     links with an infinite damage (a cycle whose mean reaches R_m under Goodman), and for
     each measure the length from which it stays within 10 % of its last value."""
+    def damage(v):  # segment.json's None: an infinite damage
+        return np.array(v, dtype=object).astype(float) if v is not None else np.inf
+
     s = np.array([x["counted_s"] for x in snaps])
-    links = np.array([x["link_damage_per_km"] for x in snaps])  # (K, L)
-    named = np.array([x["named_damage_per_km"] for x in snaps])  # (K, L, P)
+    links = np.nan_to_num(np.stack([damage(x["link_damage_per_km"]) for x in snaps]),
+                          nan=np.inf)  # (K, L)
+    named = np.nan_to_num(np.stack([damage(x["named_damage_per_km"]) for x in snaps]),
+                          nan=np.inf)  # (K, L, P)
     med = np.median(links, 1)
     out = {"counted_s": s.tolist(), "median_link_damage_per_km": med.tolist(),
            "weakest_link_damage_per_km": links.max(1).tolist(),
