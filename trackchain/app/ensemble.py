@@ -24,14 +24,20 @@ def check_runs(runs: int) -> int:
     return runs
 
 
-def stress_setup(params: Params):
-    """The reported route's stress model of the paper mesh and its named elements."""
+def link_stress_setup(link):
+    """The reported route's stress model of the paper mesh of ``link`` ([link] parameters)
+    and its named elements."""
     from trackchain.fe_link.link import build_link
     from trackchain.postproc import link_stress as ls
     from trackchain.postproc.pipeline import element_picks
 
-    fe = build_link(params.link, "paper")
+    fe = build_link(link, "paper")
     return ls.stress_model(fe, ls.STRESS_MODES["corrected"]), element_picks(fe)
+
+
+def stress_setup(params: Params):
+    """:func:`link_stress_setup` of ``params``' link."""
+    return link_stress_setup(params.link)
 
 
 def values_of_record(rec, params: Params) -> dict:

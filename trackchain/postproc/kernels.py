@@ -199,6 +199,16 @@ def _elements(s, peak, res, sn, kind, fatigue, n_blocks, st_stack, st_top, st_ca
             peak[e] = pk
 
 
+@numba.njit(cache=True, inline="always")
+def _astm_residue(stack, top, astm, sn, r):
+    """The ASTM count (three-point rule, half cycles of its residue) of a four-point
+    residue stack[:top] into r, on the scratch stack ``astm``."""
+    t3, s3, c3, d3, n3 = 0, 0, 0.0, 0.0, 0
+    for i in range(top):
+        t3, s3, c3, d3, n3 = _feed(stack[i], astm, t3, s3, c3, d3, n3, sn, r, False)
+    _finish(astm, t3, s3, c3, n3, sn, r)
+
+
 @numba.njit(cache=True, parallel=True)
 def _residues(st_stack, st_top, st_cand, st_n, sn, full, res, out, out_n, n_blocks):
     """Each element's open count ended now, on copies: its last point pushed by the
@@ -223,10 +233,7 @@ def _residues(st_stack, st_top, st_cand, st_n, sn, full, res, out, out_n, n_bloc
             r = res[e]
             for j in range(4):
                 r[j] = full[e, j]
-            t3, s3, c3, d3, n3 = 0, 0, 0.0, 0.0, 0
-            for i in range(top):
-                t3, s3, c3, d3, n3 = _feed(stack[i], astm, t3, s3, c3, d3, n3, sn, r, False)
-            _finish(astm, t3, s3, c3, n3, sn, r)
+            _astm_residue(stack, top, astm, sn, r)
 
 
 @numba.njit(cache=True)
@@ -254,10 +261,7 @@ def _join(values, lengths, sn, res, out, out_n, astm_end, from_part):
         for i in range(top):
             out[e, i] = stack[i]
         if astm_end:
-            t3, s3, c3, d3, n3 = 0, 0, 0.0, 0.0, 0
-            for i in range(top):
-                t3, s3, c3, d3, n3 = _feed(stack[i], astm, t3, s3, c3, d3, n3, sn, r, False)
-            _finish(astm, t3, s3, c3, n3, sn, r)
+            _astm_residue(stack, top, astm, sn, r)
 
 
 @numba.njit(cache=True, inline="always")
@@ -542,9 +546,7 @@ def element_peaks_and_damage(s_rows: np.ndarray, sn: Fatigue | None = None,
     fatigue (ne, 4): Miner's damage, the damage without the cut-off, the largest equivalent
     amplitude (Pa) and the cycles above the cut-off, of ``measure`` (default
     ``sn.measure``): ``fatigue.ElementDamage``'s four."""
-    s = np.ascontiguousarray(s_rows)
-    if s.dtype not in (np.float32, np.float64):
-        s = s.astype(float)
+    s = _rows(s_rows)
     ne = s.shape[0] // 6
     peak, res = np.zeros(ne), np.zeros((ne, 4))
     kind = _MEASURE[measure or (sn.measure if sn is not None else FATIGUE_MEASURES[0])]
@@ -552,6 +554,12 @@ def element_peaks_and_damage(s_rows: np.ndarray, sn: Fatigue | None = None,
     _elements(s, peak, res, sn_vector(sn) if sn is not None else np.ones(7), kind,
               sn is not None, _blocks(ne), *st.arrays(), False, st.need)
     return peak, (res if sn is not None else None)
+
+
+def _rows(s_rows: np.ndarray) -> np.ndarray:
+    """Stress rows as the kernels take them: contiguous, single or double precision."""
+    s = np.ascontiguousarray(s_rows)
+    return s if s.dtype in (np.float32, np.float64) else s.astype(float)
 
 
 def _blocks(ne: int) -> int:
@@ -644,9 +652,7 @@ def stream_peaks_and_damage(s_rows: np.ndarray, state: RainflowState, sn: Fatigu
     (:meth:`RainflowState.ended`) give its ASTM count to round-off (the sums' order
     differs). A stack longer than the state holds grows it and counts the part again from
     a copy: the result does not depend on the parts' lengths."""
-    s = np.ascontiguousarray(s_rows)
-    if s.dtype not in (np.float32, np.float64):
-        s = s.astype(float)
+    s = _rows(s_rows)
     ne = s.shape[0] // 6
     kind = _MEASURE[measure or sn.measure]
     before = state.copy()

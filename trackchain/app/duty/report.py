@@ -101,7 +101,7 @@ def write_life_report(mission, out: Path, life: dict, life_npz: Path, jobs: list
     """The figures and report.md / report.html of a finished duty-cycle run in ``out``
     (its lives ``life_npz``; ``jobs`` the segments' first members, whose chassis and
     convergence are drawn)."""
-    from trackchain.app.duty.segment import RESULT, read_status, stress_setup
+    from trackchain.app.duty.segment import RESULT, forward_speed, read_status, stress_setup
     from trackchain.visuals import duty as fig
 
     figs = out / "figures"
@@ -125,7 +125,7 @@ def write_life_report(mission, out: Path, life: dict, life_npz: Path, jobs: list
     for j in jobs:
         with np.load(j.folder / RESULT) as z:
             ch = z["chassis"]
-        speeds.append((j.segment, ch[:, 0], np.sum(ch[:, 4:7] * ch[:, 7:10], 1)))
+        speeds.append((j.segment, ch[:, 0], forward_speed(ch)))
         st = read_status(j.folder)
         sn = st["snapshots"]
         if sn:

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from trackchain.app.ensemble import link_stress_setup
 from trackchain.io.files import atomic_path, write_json
 from trackchain.params import Params
 
@@ -51,15 +52,8 @@ class Job:
     threads: int = 0  # numba's threads for the counts (0: numba's default)
 
 
-@functools.lru_cache(maxsize=2)
-def stress_setup(link_params):
-    """The corrected route's stress model of the paper mesh and its named elements."""
-    from trackchain.fe_link.link import build_link
-    from trackchain.postproc import link_stress as ls
-    from trackchain.postproc.pipeline import element_picks
-
-    fe = build_link(link_params, "paper")
-    return ls.stress_model(fe, ls.STRESS_MODES["corrected"]), element_picks(fe)
+# the stress model of a link, built once a process for all its segments' runs
+stress_setup = functools.lru_cache(maxsize=2)(link_stress_setup)
 
 
 def _distance(chassis: np.ndarray, t0: float) -> tuple[float, float]:
@@ -69,6 +63,12 @@ def _distance(chassis: np.ndarray, t0: float) -> tuple[float, float]:
         return 0.0, 0.0
     d = float(np.sum(np.hypot(np.diff(c[:, 1]), np.diff(c[:, 3]))))
     return d, d / float(c[-1, 0] - c[0, 0])
+
+
+def forward_speed(chassis: np.ndarray) -> np.ndarray:
+    """The chassis' speed along its own x axis (m/s) at each of its records (m, 14)
+    (``trackchain.model.chunked.CHASSIS_COLUMNS``: velocity, then the x axis)."""
+    return np.sum(chassis[:, 4:7] * chassis[:, 7:10], 1)
 
 
 def closed_damage(full: np.ndarray, residue: np.ndarray, residue_n: np.ndarray, sn
@@ -281,7 +281,7 @@ def speed_check(chassis: np.ndarray, transient: float) -> dict | None:
     c = chassis[chassis[:, 0] >= transient - 1e-12]
     if len(c) < 4:
         return None
-    v = np.abs(np.sum(c[:, 4:7] * c[:, 7:10], 1))
+    v = np.abs(forward_speed(c))
     half = len(v) // 2
     a, b = float(v[:half].mean()), float(v[half:].mean())
     return {"first_half_mps": a, "second_half_mps": b,

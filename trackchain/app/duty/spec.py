@@ -26,6 +26,7 @@ any work. Every refusal names the segment and the field.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import math
 from dataclasses import dataclass, field
@@ -290,7 +291,7 @@ def mission_from_dict(data: dict, base_dir: Path, text: str = "",
         listed = ", ".join(f"{n}: {s.share:g}" for n, s in zip(names, segs))
         raise _err(where, "share", round(total, 9), "the segments' shares must sum to 1 "
                    f"(or 100 %); they are {listed}")
-    segs = [Segment(**{**s.__dict__, "share": s.share / scale}) for s in segs]
+    segs = [dataclasses.replace(s, share=s.share / scale) for s in segs]
     mission_obj = Mission(name=str(m.get("name", where)), share=share, block_km=block_km,
                           transient=str(t_raw), links=links, pins=pins, chunk=chunk,
                           road_realisations=realisations,

@@ -20,7 +20,7 @@ def _values(compact: np.ndarray, t: np.ndarray, chassis: np.ndarray, params: Par
     """Link 50's named dynamic peaks and largest element peak (the corrected route, from
     t = 0) and the chassis's forward speed over the last 0.5 s, of its compact loads
     (1, 33, n) and chassis records (m, 14)."""
-    from trackchain.app.duty.segment import stress_setup
+    from trackchain.app.duty.segment import forward_speed, stress_setup
     from trackchain.postproc.streaming import VehicleStream
 
     model, picks = stress_setup(params.link)
@@ -29,7 +29,7 @@ def _values(compact: np.ndarray, t: np.ndarray, chassis: np.ndarray, params: Par
     s.feed(compact, t)
     r = s.result()
     last = chassis[chassis[:, 0] >= chassis[-1, 0] - 0.5]
-    speed = float(np.mean(np.sum(last[:, 4:7] * last[:, 7:10], 1)))
+    speed = float(np.mean(forward_speed(last)))
     out = {"chassis_speed_last_0.5s_mps": speed,
            "link50_largest_element_peak_Pa": float(r.peak_dynamic[0].max())}
     for j, name in enumerate(r.names):
