@@ -1,5 +1,6 @@
 """The package's layering: Exudyn only in trackchain.model; matplotlib only in visuals;
-meshio only in io; the post-processor, the readers and the summary run on saved results."""
+meshio only in io; gmsh only in fe_link; the post-processor, the readers and the summary run
+on saved results."""
 
 import ast
 import subprocess
@@ -9,7 +10,7 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "trackchain"
-HOMES = {"exudyn": "model", "matplotlib": "visuals", "meshio": "io"}
+HOMES = {"exudyn": "model", "matplotlib": "visuals", "meshio": "io", "gmsh": "fe_link"}
 
 
 def _imports(path: Path) -> set[str]:

@@ -26,7 +26,8 @@ from trackchain.errors import ParameterError
 
 MESH_NAMES = ("coarse", "paper", "fine")
 
-__all__ = ["CASES", "FATIGUE_MEASURES", "MESH_NAMES", "SOIL_NAMES", "TERRAINS", "ParameterError",
+__all__ = ["CASES", "FATIGUE_MEASURES", "MESH_NAMES", "QUADRATIC_MESH_NAMES", "SOIL_NAMES",
+           "TERRAINS", "ParameterError",
            "Params", "load_params", "params_from_dict", "to_toml", "with_changes",
            "default_config_path"]
 
@@ -195,15 +196,71 @@ class LinkMesh:
         return getattr(self, name)
 
 
+QUADRATIC_MESH_NAMES = ("q1", "q2", "q3")  # the filleted tet10 link, coarse to fine
+
+
+@dataclass(frozen=True)
+class QuadraticLink:
+    """The filleted link meshed with 10-node tetrahedra (docs/link-stress.md section 20):
+    one fillet radius on every re-entrant edge (m, 0 = sharp), the bulk element size (m) and
+    the surface size on the fillets, bores and bushing of each of the three meshes q1-q3 (m);
+    the contact patches: each ground point's patch length along the grouser tip (m), the
+    rollers' strip width along the rail (m), the sprocket tooth's half angle on the bushing
+    (degrees)."""
+
+    fillet_radius: float
+    element_size: float
+    q1: float
+    q2: float
+    q3: float
+    ground_patch_length: float
+    rail_strip_width: float
+    tooth_half_angle: float
+
+    def __post_init__(self) -> None:
+        p = "link.quadratic."
+        _in_range(p + "element_size", self.element_size, 0.004, 0.03)
+        for name in QUADRATIC_MESH_NAMES:
+            _in_range(p + name, getattr(self, name), 0.001, self.element_size)
+        _in_range(p + "rail_strip_width", self.rail_strip_width, 0.0, 0.1, open_lo=True)
+        _in_range(p + "tooth_half_angle", self.tooth_half_angle, 0.0, 90.0, open_lo=True)
+
+    def surface_size(self, name: str) -> float:
+        """The surface element size of mesh ``name`` (one of QUADRATIC_MESH_NAMES), m."""
+        if name not in QUADRATIC_MESH_NAMES:
+            raise ParameterError(f"mesh = {name!r}: must be one of "
+                                 f"{', '.join(QUADRATIC_MESH_NAMES)}")
+        return getattr(self, name)
+
+
+def max_fillet_radius(g: LinkGeometry) -> float:
+    """The largest fillet radius the link's walls take, m: half the thinnest wall a fillet
+    joins (the grouser's height, the plate's thickness, the rail's width, the bushing's
+    wall, the rails' offset)."""
+    walls = [g.grouser_height, g.plate_thickness, g.rail_width,
+             g.bushing_radius - g.rear_bore_radius]
+    if g.rail_offset > 0:
+        walls.append(g.rail_offset)
+    return 0.5 * min(walls)
+
+
 @dataclass(frozen=True)
 class Link:
     mass: float  # kg (paper)
     geometry: LinkGeometry
     material: LinkMaterial
     mesh: LinkMesh
+    quadratic: QuadraticLink
 
     def __post_init__(self) -> None:
         _positive("link.mass", self.mass)
+        g, q = self.geometry, self.quadratic
+        r_max = max_fillet_radius(g)
+        _require(isinstance(q.fillet_radius, float) and 0.0 <= q.fillet_radius <= r_max,
+                 f"link.quadratic.fillet_radius = {q.fillet_radius!r}: must lie in "
+                 f"[0, {r_max:g}] m (half the thinnest wall it joins)")
+        _in_range("link.quadratic.ground_patch_length", q.ground_patch_length, 0.0,
+                  g.width, open_lo=True)
 
 
 LINK_MODELS = ("rigid", "ffrf")

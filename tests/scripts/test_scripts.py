@@ -439,3 +439,25 @@ def test_duty_cycle_study_small(tmp_path, capsys, tiny_duty):
     assert (run / "report.html").is_file() and (run / "figures" / "hot_spots.png").is_file()
     assert mod.main(["summary", str(tmp_path), "--out", str(out)]) == 2
     assert "life.json" in capsys.readouterr().err
+
+
+def test_link_quadratic_study_refuses_bad_input(tmp_path, capsys):
+    link_quadratic_study = load("link_quadratic_study")
+    assert link_quadratic_study.main(["--meshes", "q1,q2", "--out", str(tmp_path / "a.json")]) == 2
+    assert "meshes" in capsys.readouterr().err
+    assert link_quadratic_study.main(["--fillet", "0.01", "--out", str(tmp_path / "b.json")]) == 2
+    assert "link.quadratic.fillet_radius" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.slow
+def test_link_quadratic_study_small(tmp_path, capsys):
+    link_quadratic_study = load("link_quadratic_study")
+    cfg = tmp_path / "coarse.toml"
+    cfg.write_text("[link.quadratic]\nelement_size = 0.015\nq1 = 0.012\nq2 = 0.01\nq3 = 0.008\n")
+    out = tmp_path / "lq.json"
+    assert link_quadratic_study.main(["--config", str(cfg), "--out", str(out)]) == 0
+    res = json.loads(out.read_text())
+    assert [m["name"] for m in res["meshes"]] == ["q1", "q2", "q3"]
+    assert set(res["cases"]) == {"ground", "roller", "tension", "sprocket"}
+    assert len(res["cases"]["ground"]["hot_spots"]) == 10

@@ -47,15 +47,17 @@ def elasticity_matrix(youngs_modulus: float, poisson_ratio: float) -> np.ndarray
 
 
 def jacobian(X: np.ndarray, dN: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """det J (ne, ng) and physical gradients dN/dx (ne, ng, 8, 3).
+    """det J (ne, ng) and physical gradients dN/dx (ne, ng, nn, 3).
 
-    X: element nodal coordinates (ne, 8, 3), m; dN: dN/dxi at ng points (ng, 8, 3).
+    X: element nodal coordinates (ne, nn, 3), m; dN: dN/dxi at ng points (ng, nn, 3); any
+    element with nn nodes (the hex8 here, the tet10 of :mod:`trackchain.fe_link.tet10`).
     """
     J = np.einsum("gai,eaj->egij", dN, X)  # J_ij = d x_j / d xi_i
     det = np.linalg.det(J)
     if np.any(det <= 0):
         bad = np.unique(np.nonzero(det <= 0)[0])
-        raise ValueError(f"{bad.size} hex8 element(s) with non-positive Jacobian, first {bad[0]}")
+        raise ValueError(f"{bad.size} {X.shape[1]}-node element(s) with non-positive Jacobian, "
+                         f"first {bad[0]}")
     dNdx = np.einsum("egij,gaj->egai", np.linalg.inv(J), dN)
     return det, dNdx
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from trackchain.fe_link import hex8
+from trackchain.fe_link import hex8, tet10
 from trackchain.fe_link.assembly import element_dofs
 
 
@@ -19,6 +19,29 @@ def element_stresses(nodes: np.ndarray, hexes: np.ndarray, D: np.ndarray,
     if u.ndim == 1:
         return np.einsum("ij,ejk,ek->ei", D, B0, u[dofs])
     return np.einsum("ij,ejk,ekm->mei", D, B0, u[dofs])
+
+
+def nodal_stresses(nodes: np.ndarray, tets: np.ndarray, D: np.ndarray,
+                   u: np.ndarray) -> np.ndarray:
+    """Averaged nodal stresses of a tet10 mesh (n, 6), Pa, or (k, n, 6) for u (3n, k): each
+    element's own stress at its ten nodes, averaged over the elements that share the node
+    (unweighted, as ANSYS's and Abaqus's averaged nodal output). Surface nodes get the
+    average over the elements that touch them; the element field is quadratic-displacement,
+    linear-strain, so a node's value is its elements' exact field there, not an extrapolation.
+    """
+    dofs = element_dofs(tets)
+    Bn = tet10.nodal_B(nodes[tets])  # (ne, 10, 6, 30)
+    single = u.ndim == 1
+    U = u[dofs][..., None] if single else u[dofs]  # (ne, 30, k)
+    s = np.einsum("ij,eajk,ekm->meai", D, Bn, U, optimize=True)  # (k, ne, 10, 6)
+    count = np.bincount(tets.ravel(), minlength=len(nodes)).astype(float)
+    out = np.zeros((s.shape[0], len(nodes), 6))
+    for m in range(s.shape[0]):
+        for c in range(6):
+            out[m, :, c] = np.bincount(tets.ravel(), weights=s[m, :, :, c].ravel(),
+                                       minlength=len(nodes))
+    out /= np.maximum(count, 1.0)[None, :, None]
+    return out[0] if single else out
 
 
 def stress_modes(nodes: np.ndarray, hexes: np.ndarray, D: np.ndarray,
