@@ -55,6 +55,21 @@ def summary(res: dict) -> str:
     return "\n".join(lines)
 
 
+def _figure(link, args) -> int:
+    import json
+    from pathlib import Path
+
+    from trackchain.fe_link.link import link_mesh
+    from trackchain.fe_link.quadratic_convergence import figure_spots
+    from trackchain.visuals.quadratic_link import hot_spots_figure
+    study = json.loads(Path(args.study).read_text())
+    sub = Path(args.submodels_json)
+    spots = figure_spots(study, json.loads(sub.read_text()) if sub.exists() else None)
+    path = hot_spots_figure(link_mesh(link, "paper").nodes, spots, Path(args.figure))
+    print(f"written: {path}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=HelpFormatter)
     ap.add_argument("--config", default=None, help="parameter file (default: paper vehicle)")
@@ -64,6 +79,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                     "(default: link.quadratic.fillet_radius)")
     ap.add_argument("--submodels", action="store_true", help="instead: resolve each case's "
                     "three hottest spots of q3 by submodels (1.4, 1, 0.7 mm)")
+    ap.add_argument("--figure", default=None, metavar="PNG", help="instead: draw the hot "
+                    "spots of --study (and --submodels-json) on the link to PNG")
+    ap.add_argument("--study", default="benchmarks/link_quadratic.json", help="with --figure")
+    ap.add_argument("--submodels-json", default="benchmarks/link_submodels.json",
+                    help="with --figure (skipped when absent)")
     ap.add_argument("--out", default=None, help="JSON output (default: benchmarks/"
                     "link_quadratic.json, with --submodels benchmarks/link_submodels.json)")
     args = ap.parse_args(argv)
@@ -78,6 +98,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (InputError, ParameterError) as exc:
         print(f"link_quadratic_study: bad input: {exc}", file=sys.stderr)
         return 2
+    if args.figure:
+        return _figure(link, args)
     t0 = time.perf_counter()
     log = lambda s: print(s, flush=True)  # noqa: E731
     if args.submodels:

@@ -461,3 +461,10 @@ def test_link_quadratic_study_small(tmp_path, capsys):
     assert [m["name"] for m in res["meshes"]] == ["q1", "q2", "q3"]
     assert set(res["cases"]) == {"ground", "roller", "tension", "sprocket"}
     assert len(res["cases"]["ground"]["hot_spots"]) == 10
+
+
+def test_link_quadratic_study_draws_the_hot_spots(tmp_path):
+    link_quadratic_study = load("link_quadratic_study")
+    out = tmp_path / "spots.png"
+    assert link_quadratic_study.main(["--figure", str(out)]) == 0  # the committed study JSONs
+    assert out.stat().st_size > 10_000

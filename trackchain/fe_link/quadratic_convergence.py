@@ -438,3 +438,20 @@ def submodel_study(link: Link, name: str = "q3", n_spots: int = 3,
         out["cases"][case] = rows
     out["wall_s"] = time.perf_counter() - t0
     return out
+
+
+def figure_spots(study: dict, submodels: dict | None = None, n: int = 5) -> dict:
+    """Each case's ``n`` hottest spots of a study's JSON (case -> list of (point (3,) m,
+    MPa, place)), the submodel's finest value where it resolved the spot, else the finest
+    global mesh's."""
+    sub = {}
+    for case, rows in (submodels or {}).get("cases", {}).items():
+        for r in rows:
+            if "MPa" in r:
+                sub[(case, tuple(np.round(r["point_m"], 6)))] = r["MPa"][-1]
+    out = {}
+    for case, c in study["cases"].items():
+        out[case] = [(np.asarray(s["point_m"]), sub.get((case, tuple(np.round(s["point_m"], 6))),
+                                                      s["MPa"][-1]), s["where"])
+                     for s in c["hot_spots"][:n]]
+    return out
