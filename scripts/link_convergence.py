@@ -22,7 +22,7 @@ import scipy
 from trackchain.app.args import HelpFormatter
 from trackchain.errors import InputError
 from trackchain.fe_link.convergence import convergence_study
-from trackchain.io.files import write_json
+from trackchain.io.files import json_ready, write_json
 from trackchain.params import MESH_NAMES, load_params
 
 SOLVER = ("levels with at most --direct-max-dofs dofs: shift-invert Lanczos (scipy eigsh) "
@@ -32,19 +32,6 @@ SOLVER = ("levels with at most --direct-max-dofs dofs: shift-invert Lanczos (sci
           "mesh, preconditioned by a symmetric two-grid V-cycle (Chebyshev / 3x3 nodal block "
           "Jacobi smoothing, Galerkin coarse matrix P^T A P factored by SuperLU); converged "
           "to relative residual 1e-7. Only numpy and scipy.")
-
-
-def _clean(obj):
-    """JSON-ready copy: arrays to lists, NaN (no fit) to null."""
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple, np.ndarray)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj
 
 
 def _table(study: dict) -> str:
@@ -107,7 +94,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         out[formulation] = study
         print(_table(study), flush=True)
     out["wall_s"] = time.perf_counter() - t0
-    write_json(args.out, _clean(out))
+    write_json(args.out, json_ready(out))
     print(f"written: {args.out} ({out['wall_s']:.0f} s)")
     return 0
 

@@ -22,21 +22,8 @@ from collections.abc import Sequence
 from trackchain.app.args import HelpFormatter
 from trackchain.errors import InputError
 from trackchain.fe_link.quadratic_convergence import run_study, submodel_study, with_fillet
-from trackchain.io.files import write_json
+from trackchain.io.files import json_ready, write_json
 from trackchain.params import QUADRATIC_MESH_NAMES, ParameterError, load_params
-
-
-def _clean(obj):
-    import numpy as np
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple, np.ndarray)):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, np.generic):
-        obj = obj.item()
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    return obj
 
 
 def summary(res: dict) -> str:
@@ -104,14 +91,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     log = lambda s: print(s, flush=True)  # noqa: E731
     if args.submodels:
         res = submodel_study(link, names[-1], log=log)
-        write_json(args.out or "benchmarks/link_submodels.json", _clean(res))
+        write_json(args.out or "benchmarks/link_submodels.json", json_ready(res))
         print(f"written: {args.out or 'benchmarks/link_submodels.json'} ({res['wall_s']:.0f} s)")
         return 0
     args.out = args.out or "benchmarks/link_quadratic.json"
     res = run_study(link, names, log=log)
     res["fillet_radius_m"] = link.quadratic.fillet_radius
     res["wall_s"] = time.perf_counter() - t0
-    write_json(args.out, _clean(res))
+    write_json(args.out, json_ready(res))
     print(summary(res))
     print(f"written: {args.out} ({res['wall_s']:.0f} s)")
     return 0

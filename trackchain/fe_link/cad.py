@@ -61,15 +61,15 @@ def _gmsh(name: str):
         gmsh.finalize()
 
 
-def _mesh_tet10(gmsh, size: float, curvature_elements: int = 0, size_min: float = 0.0,
-                regions_of=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mesh the synchronised model with tet10 of size ``size`` (m), refined on curved faces to
-    ``curvature_elements`` per full circle; returns nodes (n, 3), tets (ne, 10) and the
-    region of each tet (``regions_of(volume tag) -> int``, default 0)."""
+def _mesh_tet10(gmsh, size: float, regions_of=None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mesh the synchronised model with tet10 of size at most ``size`` (m; finer where a
+    background field asks); returns nodes (n, 3), tets (ne, 10) and the region of each tet
+    (``regions_of(volume tag) -> int``, default 0)."""
     opt = gmsh.option.setNumber
     opt("Mesh.MeshSizeMax", size)
-    opt("Mesh.MeshSizeMin", size_min)
-    opt("Mesh.MeshSizeFromCurvature", curvature_elements)
+    opt("Mesh.MeshSizeMin", 0.0)
+    opt("Mesh.MeshSizeFromCurvature", 0)
     opt("Mesh.ElementOrder", 2)
     opt("Mesh.SecondOrderLinear", 0)  # edge nodes on the curved faces
     opt("Mesh.Algorithm3D", 1)  # Delaunay

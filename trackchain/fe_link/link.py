@@ -59,8 +59,12 @@ def mass_properties(mesh: Mesh, mass: float) -> MassProperties:
     N, dN = hex8.shape_functions(pts)
     X = mesh.nodes[mesh.hexes]
     det, _ = hex8.jacobian(X, dN)
-    dV = det * wts  # (ne, ng)
-    x = np.einsum("ga,eai->egi", N, X)  # Gauss point positions
+    return quadrature_mass_properties(np.einsum("ga,eai->egi", N, X), det * wts, mass)
+
+
+def quadrature_mass_properties(x: np.ndarray, dV: np.ndarray, mass: float) -> MassProperties:
+    """Mass properties of a solid from its quadrature points x (ne, ng, 3) m and weights
+    dV (ne, ng) m^3, with the density that makes it weigh ``mass`` kg (any element)."""
     volume = float(dV.sum())
     density = mass / volume
     com = np.einsum("eg,egi->i", dV, x) / volume

@@ -31,21 +31,6 @@ def face_loads(nodes: np.ndarray, faces: np.ndarray, traction: Traction,
     return f.ravel()
 
 
-def face_areas(nodes: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Areas (nf,) of 6-node faces, m^2."""
-    _, ndA, _ = tet10.face_quadrature(nodes[faces], 4)
-    return np.linalg.norm(ndA, axis=2).sum(1)
-
-
-def uniform_loads(nodes: np.ndarray, faces: np.ndarray, F: np.ndarray) -> np.ndarray:
-    """Nodal forces (3n,) of the force F (3,) N as a uniform traction F / A over ``faces``."""
-    area = face_areas(nodes, faces).sum()
-    if area <= 0:
-        raise ValueError("a load patch with no faces")
-    t = np.asarray(F, float) / area
-    return face_loads(nodes, faces, lambda x, n: np.broadcast_to(t, x.shape))
-
-
 def region_loads(nodes: np.ndarray, faces: np.ndarray, F: np.ndarray, inside) -> np.ndarray:
     """Nodal forces (3n,) of the force F (3,) N as a uniform traction over the part of
     ``faces`` where ``inside(x)`` (bool at points (nf, ng, 3)) holds, resolved by the faces'

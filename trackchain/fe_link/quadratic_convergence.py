@@ -83,18 +83,28 @@ def _patch_loads(fe, patch, F):
     return patches.region_loads(fe.mesh.nodes, faces, F, inside)
 
 
-def load_cases(fe: QuadraticLinkFE, link: Link, ground_length: float | None = None,
-               strip_width: float | None = None) -> dict[str, np.ndarray]:
+def ground_loads(fe: QuadraticLinkFE, link: Link, length: float | None = None) -> np.ndarray:
+    """The ``ground`` case (3n,), N: the nine patches (``length``: see :func:`ground_patch`),
+    each with its own force GROUND_POINT_FORCE."""
+    return sum(_patch_loads(fe, ground_patch(fe, link, k, length), GROUND_POINT_FORCE)
+               for k in range(9))
+
+
+def roller_loads(fe: QuadraticLinkFE, link: Link, width: float | None = None) -> np.ndarray:
+    """The ``roller`` case (3n,), N: a strip (``width``: see :func:`rail_strip`) on each
+    front rail half at ROLLER_STATION."""
+    return sum(_patch_loads(fe, rail_strip(fe, link, ROLLER_STATION, s, width),
+                            (0.0, -ROLLER_FORCE, 0.0)) for s in (-1, 1))
+
+
+def load_cases(fe: QuadraticLinkFE, link: Link) -> dict[str, np.ndarray]:
     """The study's four load cases as nodal loads (3n,), N (each balanced by the link's
     inertia): ``ground`` (nine patches, each its own force), ``roller`` (a strip on each
     front rail half), ``tension`` (the pins pulled apart, cosine bearing pressure on the front
     bore and the rear bore interface), ``sprocket`` (a tooth on the bushing's rear, the front
     bore reacting)."""
     g, n = link.geometry, fe.mesh.nodes
-    out = {"ground": sum(_patch_loads(fe, ground_patch(fe, link, k, ground_length),
-                                      GROUND_POINT_FORCE) for k in range(9))}
-    out["roller"] = sum(_patch_loads(fe, rail_strip(fe, link, ROLLER_STATION, s, strip_width),
-                                     (0.0, -ROLLER_FORCE, 0.0)) for s in (-1, 1))
+    out = {"ground": ground_loads(fe, link), "roller": roller_loads(fe, link)}
     front = fe.mesh.faces[fe.mesh.face_sets["front_bore"]]
     rear = rear_bore_faces(fe.mesh)
     out["tension"] = (patches.bearing_loads(n, front, (g.pitch / 2, 0.0), (TENSION, 0.0))
@@ -217,14 +227,11 @@ def measure_mesh(link: Link, name: str, n_modes: int = 10, log=print) -> dict:
     solver = InertiaRelief(fe)
     cases = load_cases(fe, link)
     names = list(cases)
-    variants = {"ground_half": load_cases(fe, link, ground_length=link.quadratic
-                                          .ground_patch_length / 2)["ground"],
-                "ground_double": load_cases(fe, link, ground_length=2 * link.quadratic
-                                            .ground_patch_length)["ground"],
-                "roller_half": load_cases(fe, link, strip_width=link.quadratic
-                                          .rail_strip_width / 2)["roller"],
-                "roller_double": load_cases(fe, link, strip_width=2 * link.quadratic
-                                            .rail_strip_width)["roller"]}
+    q = link.quadratic
+    variants = {"ground_half": ground_loads(fe, link, q.ground_patch_length / 2),
+                "ground_double": ground_loads(fe, link, 2 * q.ground_patch_length),
+                "roller_half": roller_loads(fe, link, q.rail_strip_width / 2),
+                "roller_double": roller_loads(fe, link, 2 * q.rail_strip_width)}
     basis = _basis_loads(fe, link)
     F = np.column_stack([cases[k] for k in names] + list(variants.values())
                         + [b for b in basis["loads"]])

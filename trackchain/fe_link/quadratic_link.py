@@ -15,11 +15,11 @@ import scipy.sparse as sp
 
 from trackchain.fe_link import assembly, cad, hex8, tet10
 from trackchain.fe_link.convergence import _factor, direct_modes
-from trackchain.fe_link.link import MassProperties
+from trackchain.fe_link.link import MassProperties, quadrature_mass_properties
 from trackchain.fe_link.mesh import ground_point_targets, pick_targets
 from trackchain.fe_link.reduced import rigid_modes
 from trackchain.fe_link.stress import nodal_stresses
-from trackchain.params import QUADRATIC_MESH_NAMES, Link, ParameterError
+from trackchain.params import Link
 
 
 @dataclass(frozen=True)
@@ -44,23 +44,12 @@ class QuadraticLinkFE:
 def tet_mass_properties(nodes: np.ndarray, tets: np.ndarray, mass: float) -> MassProperties:
     """Mass, centre of mass and inertia of the tet10 solid with the density that makes it
     weigh ``mass`` kg (degree-5 quadrature)."""
-    x, dV = tet10.quadrature(nodes[tets])
-    volume = float(dV.sum())
-    density = mass / volume
-    com = np.einsum("eg,egi->i", dV, x) / volume
-    r = x - com
-    second = density * np.einsum("eg,egi,egj->ij", dV, r, r)
-    return MassProperties(mass, volume, density, com, np.trace(second) * np.eye(3) - second)
-
-
-def check_mesh_name(name: str) -> None:
-    if name not in QUADRATIC_MESH_NAMES:
-        raise ParameterError(f"mesh = {name!r}: must be one of {', '.join(QUADRATIC_MESH_NAMES)}")
+    return quadrature_mass_properties(*tet10.quadrature(nodes[tets]), mass)
 
 
 def build_quadratic_link(link: Link, name: str = "q3") -> QuadraticLinkFE:
-    """Mesh the filleted link of ``link`` at ``name`` (q1|q2|q3) and assemble it."""
-    check_mesh_name(name)
+    """Mesh the filleted link of ``link`` at ``name`` (q1|q2|q3; another is refused by
+    ``surface_size`` before meshing) and assemble it."""
     g, q = link.geometry, link.quadratic
     nodes, tets, region, sharp = cad.link_tet_mesh(
         g, q.fillet_radius, q.element_size, q.surface_size(name),

@@ -43,19 +43,28 @@ def gauss_points(degree: int = 2) -> tuple[np.ndarray, np.ndarray]:
     return pts, wu * wv * wt * (1 - u) ** 2 * (1 - v)
 
 
+def _quadratic_simplex(s: np.ndarray, edges) -> tuple[np.ndarray, np.ndarray]:
+    """N (n, d+1+len(edges)) and dN/ds (n, ., d) of the quadratic simplex of dimension d at
+    natural points s (n, d): L_i (2 L_i - 1) at a vertex, 4 L_i L_j on edge (i, j), in volume
+    coordinates L = (1 - sum s, s)."""
+    s = np.atleast_2d(s)
+    d = s.shape[1]
+    L = np.column_stack([1.0 - s.sum(1), s])  # (n, d+1)
+    dL = np.vstack([-np.ones(d), np.eye(d)])  # (d+1, d): dL_i / ds
+    n_nodes = d + 1 + len(edges)
+    N = np.empty((len(s), n_nodes))
+    dN = np.empty((len(s), n_nodes, d))
+    N[:, :d + 1] = L * (2 * L - 1)
+    dN[:, :d + 1] = (4 * L - 1)[:, :, None] * dL[None]
+    for k, (i, j) in enumerate(edges):
+        N[:, d + 1 + k] = 4 * L[:, i] * L[:, j]
+        dN[:, d + 1 + k] = 4 * (L[:, i, None] * dL[j] + L[:, j, None] * dL[i])
+    return N, dN
+
+
 def shape_functions(xi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """N (n, 10) and dN/dxi (n, 10, 3) at natural points xi (n, 3)."""
-    xi = np.atleast_2d(xi)
-    L = np.column_stack([1.0 - xi.sum(1), xi])  # (n, 4)
-    dL = np.vstack([-np.ones(3), np.eye(3)])  # (4, 3): dL_i / dxi
-    N = np.empty((len(xi), 10))
-    dN = np.empty((len(xi), 10, 3))
-    N[:, :4] = L * (2 * L - 1)
-    dN[:, :4] = (4 * L - 1)[:, :, None] * dL[None]
-    for k, (i, j) in enumerate(EDGES):
-        N[:, 4 + k] = 4 * L[:, i] * L[:, j]
-        dN[:, 4 + k] = 4 * (L[:, i, None] * dL[j] + L[:, j, None] * dL[i])
-    return N, dN
+    return _quadratic_simplex(xi, EDGES)
 
 
 def stiffness(X: np.ndarray, D: np.ndarray) -> np.ndarray:
@@ -103,17 +112,7 @@ def nodal_B(X: np.ndarray) -> np.ndarray:
 # --------------------------------------------------------------------------------------------
 def tri6_shape_functions(s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """N (n, 6) and dN/ds (n, 6, 2) of the 6-node triangle at natural points s (n, 2)."""
-    s = np.atleast_2d(s)
-    L = np.column_stack([1.0 - s.sum(1), s])
-    dL = np.vstack([-np.ones(2), np.eye(2)])
-    N = np.empty((len(s), 6))
-    dN = np.empty((len(s), 6, 2))
-    N[:, :3] = L * (2 * L - 1)
-    dN[:, :3] = (4 * L - 1)[:, :, None] * dL[None]
-    for k, (i, j) in enumerate(_TRI_EDGES):
-        N[:, 3 + k] = 4 * L[:, i] * L[:, j]
-        dN[:, 3 + k] = 4 * (L[:, i, None] * dL[j] + L[:, j, None] * dL[i])
-    return N, dN
+    return _quadratic_simplex(s, _TRI_EDGES)
 
 
 def triangle_points(degree: int = 6) -> tuple[np.ndarray, np.ndarray]:

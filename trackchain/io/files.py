@@ -43,6 +43,20 @@ def _to_builtin(obj: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
+def json_ready(obj: Any) -> Any:
+    """A JSON-ready copy of ``obj``: arrays and tuples to lists, numpy scalars to Python
+    ones, NaN and infinities (a fit that does not exist) to None."""
+    if isinstance(obj, dict):
+        return {k: json_ready(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple, np.ndarray)):
+        return [json_ready(v) for v in obj]
+    if isinstance(obj, np.generic):
+        obj = obj.item()
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    return obj
+
+
 def write_json(path: str | Path, data: Any) -> Path:
     """Write ``data`` as indented JSON, atomically (numpy arrays become lists)."""
     path = Path(path)

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from trackchain.visuals.figfile import plt, save_figure
+from trackchain.visuals.figfile import finish_log_axes, link_views, plt, save_figure
 
 
 def life_per_link(links, life_km: np.ndarray, life_static_km: np.ndarray, path: Path) -> Path:
@@ -22,12 +22,8 @@ def life_per_link(links, life_km: np.ndarray, life_static_km: np.ndarray, path: 
     ax.errorbar(links, med, yerr=[med - life_km.min(0), life_km.max(0) - med], fmt="o",
                 ms=3, lw=0.8, label=f"dynamic (median, range of {len(life_km)} runs)")
     ax.plot(links, life_static_km, "x", ms=4, color="C3", label="static (sigma_qs), run 0")
-    ax.set_yscale("log")
-    ax.set_xlabel("link")
-    ax.set_ylabel("life, km")
-    ax.set_title("Life per link over the mission (weakest element of each link)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3, which="both")
+    finish_log_axes(ax, "link", "life, km",
+                    "Life per link over the mission (weakest element of each link)")
     return save_figure(fig, path)
 
 
@@ -60,7 +56,7 @@ def hot_spots(centroids: np.ndarray, damage_per_km: np.ndarray, weakest: int, pa
               ) -> Path:
     """Every element's damage per km (its largest over the links, (E,)) on the link, seen
     from above (x-z) and from the side (x-y); the weakest element marked."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    fig, views = link_views((11, 4))
     dmg = np.asarray(damage_per_km, float)
     finite = np.isfinite(dmg)
     top = dmg[finite].max(initial=1e-30)
@@ -68,12 +64,10 @@ def hot_spots(centroids: np.ndarray, damage_per_km: np.ndarray, weakest: int, pa
     lo = max(d.max() - 8, d.min())
     c = 1e3 * centroids
     order = np.argsort(d)
-    for ax, (i, j, lab) in zip(axes, ((0, 2, "z"), (0, 1, "y"))):
+    for ax, i, j in views:
         sc = ax.scatter(c[order, i], c[order, j], c=d[order], s=6, cmap="inferno_r", vmin=lo)
         ax.plot(c[weakest, i], c[weakest, j], "o", mfc="none", mec="C0", ms=12, mew=2)
-        ax.set_xlabel("x, mm")
-        ax.set_ylabel(f"{lab}, mm")
-        ax.set_aspect("equal")
+    axes = [v[0] for v in views]
     fig.colorbar(sc, ax=axes, label="log10 damage per km (largest over the links; "
                  "infinite at the top)")
     axes[0].set_title("Hot spots (the weakest circled): from above")
@@ -104,10 +98,6 @@ def convergence(series: list[tuple[str, np.ndarray, np.ndarray, np.ndarray]], pa
     for k, (name, s, closed, half) in enumerate(series):
         ax.plot(s, closed, "-o", ms=3, color=f"C{k}", label=f"{name}")
         ax.plot(s, half, ":", color=f"C{k}", lw=0.8)
-    ax.set_xlabel("counted length, s")
-    ax.set_ylabel("largest damage per km")
-    ax.set_yscale("log")
-    ax.set_title("Segment length: damage per km (dotted: residue as half cycles)")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3, which="both")
+    finish_log_axes(ax, "counted length, s", "largest damage per km",
+                    "Segment length: damage per km (dotted: residue as half cycles)")
     return save_figure(fig, path)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from trackchain.visuals.figfile import plt, save_figure
+from trackchain.visuals.figfile import link_views, plt, save_figure
 
 MARKERS = {"ground": "o", "roller": "s", "tension": "^", "sprocket": "D"}
 SIZES = {"ground": 110, "roller": 50, "tension": 45, "sprocket": 35}  # large first: all seen
@@ -16,20 +16,18 @@ def hot_spots_figure(outline: np.ndarray, spots: dict, path: Path) -> Path:
     """The link seen from above (x, z) and from the side (x, y), its nodes ``outline``
     (n, 3) m in grey, and each load case's hot spots ``spots`` (case -> list of
     (point (3,) m, MPa, label)) marked and coloured by their stress."""
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), gridspec_kw={"width_ratios": [1.0, 1.6]})
+    fig, views = link_views((11, 4.6), "x, mm (rear pin to front pin)",
+                            gridspec_kw={"width_ratios": [1.0, 1.6]})
     vals = [v for rows in spots.values() for _, v, _ in rows]
     norm = plt.Normalize(min(vals), max(vals))
-    for ax, (i, j, name) in zip(axes, ((0, 2, "z"), (0, 1, "y"))):
+    for ax, i, j in views:
         ax.scatter(1e3 * outline[:, i], 1e3 * outline[:, j], s=1.0, c="0.65", lw=0)
         for case, rows in spots.items():
             p = np.array([r[0] for r in rows])
             sc = ax.scatter(1e3 * p[:, i], 1e3 * p[:, j], c=[r[1] for r in rows], cmap="inferno",
                             norm=norm, marker=MARKERS.get(case, "o"), s=SIZES.get(case, 40),
-                            edgecolors="k",
-                            linewidths=0.5, label=case)
-        ax.set_xlabel("x, mm (rear pin to front pin)")
-        ax.set_ylabel(f"{name}, mm")
-        ax.set_aspect("equal")
+                            edgecolors="k", linewidths=0.5, label=case)
+    axes = [v[0] for v in views]
     axes[0].set_title("from above")
     axes[1].set_title("from the side")
     axes[1].legend(fontsize=8, loc="upper right")
