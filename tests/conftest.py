@@ -34,3 +34,18 @@ def tiny_duty(tmp_path_factory):
     out = d / "whole"
     assert run_mission(f, out, workers=1, progress=False)["completed"]
     return f, out
+
+
+@pytest.fixture(scope="session")
+def coarse_link():
+    """A coarse filleted tet10 link (bulk 15 mm, surfaces 10 mm): (link parameters, the
+    assembled :class:`QuadraticLinkFE`); fast, every set present."""
+    import dataclasses
+
+    from trackchain.fe_link.quadratic_link import build_quadratic_link
+    from trackchain.params import load_params
+
+    link = load_params().link
+    link = dataclasses.replace(link, quadratic=dataclasses.replace(
+        link.quadratic, element_size=0.015, q1=0.01))
+    return link, build_quadratic_link(link, "q1")

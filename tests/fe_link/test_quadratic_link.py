@@ -50,10 +50,9 @@ def test_bad_mesh_name_is_refused_before_meshing():
 
 
 @pytest.fixture(scope="module")
-def coarse():
-    """A coarse filleted link (bulk 15 mm, surfaces 10 mm): fast, every set present."""
-    link = with_quadratic(element_size=0.015, q1=0.01)
-    return link, build_quadratic_link(link, "q1")
+def coarse(coarse_link):
+    """The shared coarse filleted link (tests/conftest.py)."""
+    return coarse_link
 
 
 def test_solid_weighs_the_link_and_keeps_only_the_plate_end_corners_sharp(coarse):

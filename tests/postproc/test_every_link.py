@@ -130,3 +130,40 @@ def test_every_link_summary_matches_its_arrays(rec, model):
     li = LINKS.index(top["link"])
     assert top["damage_dynamic"] == ev.fatigue_dynamic[..., 0].max()
     assert ev.fatigue_dynamic[li, top["element"], 0] == top["damage_dynamic"]
+
+
+@pytest.mark.parametrize("pins", ["revolute", "bushing"])
+def test_the_runs_contact_points_carry_its_recorded_contact_loads(pins, request):
+    """every_step_patches/ of a run against its every_step_loads/ (independent paths: the
+    per-point forces turned to the link frame step by step, the sets' wrenches by the
+    compiled compact kernel): the grouser points' forces sum to the ground set's force, and
+    their moments about the centre of mass (at the contact model's points) to its moment;
+    the rails' forces to the rails set's force (no side stop acts in this run) at the
+    recorded stations; forces to single precision, moments to the prediction's rotation."""
+    from trackchain.fe_link.mesh import ground_point_targets
+    from trackchain.postproc.patch_loads import ground_point_forces, rail_contacts
+
+    rec = request.getfixturevalue("rec" if pins == "revolute" else "rec_bushing")
+    loads, pt = rec.every_step_loads, rec.every_step_patches
+    assert pt.values.shape == (84, 37, len(loads.time)) and pt.values.dtype == np.float32
+    np.testing.assert_array_equal(pt.time, loads.time)
+    com = rec.info.link_center_of_mass_m
+    arms = ground_point_targets(P.link.geometry) - com  # (9, 3) link frame
+    v = np.moveaxis(pt.values, 1, -1).astype(float)  # (L, s, 37)
+    c = np.moveaxis(loads.components, 1, -1)  # (L, s, 33)
+    G = ground_point_forces(v)  # (L, s, 9, 3)
+    scale = np.abs(c[..., 0:3]).max()
+    assert scale > 5e3  # the ground carries the vehicle: the check can fail
+    np.testing.assert_allclose(G.sum(2), c[..., 0:3], rtol=0, atol=1e-6 * scale)
+    # the moments: the contact acts at the predicted state, its arm turned to the body
+    # frame with the recorded state's rotation (they differ by the prediction's 1e-5 rad)
+    np.testing.assert_allclose(np.cross(arms, G).sum(2), c[..., 3:6], rtol=0,
+                               atol=1e-4 * scale * 0.2)
+    x, spread, F = rail_contacts(v)
+    assert np.abs(F).max() > 1e3 and spread.max() < 1e-6  # one wheel a rail at a time
+    np.testing.assert_allclose(F.sum(2), c[..., 6:9], rtol=0, atol=1e-6 * np.abs(F).max())
+    g = P.link.geometry
+    p = np.stack([x, np.full_like(x, g.rail_top), np.broadcast_to(
+        [-g.rail_center_z, g.rail_center_z], x.shape)], -1) - com
+    np.testing.assert_allclose(np.cross(p, F).sum(2), c[..., 9:12], rtol=0,
+                               atol=1e-4 * np.abs(F).max() * 0.2)  # (0.2 m: the arms)

@@ -468,3 +468,29 @@ def test_link_quadratic_study_draws_the_hot_spots(tmp_path):
     out = tmp_path / "spots.png"
     assert link_quadratic_study.main(["--figure", str(out)]) == 0  # the committed study JSONs
     assert out.stat().st_size > 10_000
+
+
+def test_patch_route_study_refuses_bad_input(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        load("patch_route_study").main([str(tmp_path), "--peaks", "0"])
+    assert "--peaks 0" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_patch_route_study_small(tmp_path):
+    """A 0.02 s run on a coarse filleted mesh: the study's peaks solved directly."""
+    from trackchain.app.jobs import checked_params, simulate_job
+    from trackchain.params import load_params, with_changes
+
+    run = tmp_path / "run"
+    p = with_changes(load_params(), link__quadratic__element_size=0.015,
+                     link__quadratic__q1=0.012)
+    simulate_job(checked_params(p, 0.02, None), run, progress=False)
+    out = tmp_path / "pr.json"
+    res = load("patch_route_study").main([str(run), "--mesh", "q1", "--peaks", "2",
+                                          "--modes", "5,10", "--out", str(out)])
+    assert len(res["interpolation"]["peaks"]) == 2
+    assert json.loads(out.read_text())["link"] == 50
+    assert res["interpolation"]["peak_error"]["max_abs"] < 0.5
+    assert set(res["dynamic"]["named"]) == set(res["paper_mesh"])  # the same three names
+    assert len(res["dynamic"]["hot_spots"]) == 10

@@ -16,15 +16,16 @@ import numpy as np
 from trackchain.fe_link import patches, tet10
 from trackchain.fe_link.convergence import _peak_rss_gb, richardson
 from trackchain.fe_link.link import paper_reference
+from trackchain.fe_link.patch_basis import ground_patch, patch_loads, rail_strip
 from trackchain.fe_link.quadratic_link import (
     InertiaRelief,
     QuadraticLinkFE,
     build_quadratic_link,
-    ground_points,
     modes,
     named_points,
     point_stresses,
     rear_bore_faces,
+    sharp_zone,
     surface_stresses,
 )
 from trackchain.fe_link.stress import max_shear, von_mises
@@ -40,60 +41,20 @@ SPOT_SPACING = 0.01  # m between two hot spots
 SPOT_RADIUS = 0.003  # m: a spot's value on a mesh is the largest within this of its place
 
 
-# --------------------------------------------------------------------------------------------
-# patches of the link
-# --------------------------------------------------------------------------------------------
-def _face_centres(fe: QuadraticLinkFE, idx: np.ndarray) -> np.ndarray:
-    return fe.mesh.nodes[fe.mesh.faces[idx, :3]].mean(1)
 
-
-def ground_patch(fe: QuadraticLinkFE, link: Link, k: int, length: float | None = None):
-    """Ground point k's patch: its grouser's tip faces (nf, 6) and the test of a point x
-    (..., 3) being on it: nearer to point k than to its grouser's other two (its tributary
-    part of the tip) and within length / 2 of it along z (``link.quadratic
-    .ground_patch_length`` by default; the tributary part binds for length >= width / 2)."""
-    g = link.geometry
-    L = link.quadratic.ground_patch_length if length is None else length
-    pts = ground_points(link)
-    p = pts[k]
-    same = pts[3 * (k // 3):3 * (k // 3) + 3]
-    idx = fe.mesh.face_sets["grouser_tips"]
-    c = _face_centres(fe, idx)
-    faces = fe.mesh.faces[idx[np.abs(c[:, 0] - p[0]) < g.grouser_thickness / 2]]
-
-    def inside(x):
-        dz = np.abs(x[..., 2, None] - same[:, 2])  # (..., 3)
-        return (np.argmin(dz, axis=-1) == k % 3) & (np.abs(x[..., 2] - p[2]) <= L / 2)
-    return faces, inside
-
-
-def rail_strip(fe: QuadraticLinkFE, link: Link, x: float, side: int, width: float | None = None):
-    """A roller's strip on the top of rail ``side`` (+1: z > 0) at station x (m), ``width``
-    along x (``link.quadratic.rail_strip_width`` by default): the rail's top faces (nf, 6)
-    and the test of a point (..., 3) being on the strip."""
-    w = link.quadratic.rail_strip_width if width is None else width
-    idx = fe.mesh.face_sets["rail_tops"]
-    c = _face_centres(fe, idx)
-    faces = fe.mesh.faces[idx[np.sign(c[:, 2]) == side]]
-    return faces, lambda X: np.abs(X[..., 0] - x) <= w / 2
-
-
-def _patch_loads(fe, patch, F):
-    faces, inside = patch
-    return patches.region_loads(fe.mesh.nodes, faces, F, inside)
 
 
 def ground_loads(fe: QuadraticLinkFE, link: Link, length: float | None = None) -> np.ndarray:
     """The ``ground`` case (3n,), N: the nine patches (``length``: see :func:`ground_patch`),
     each with its own force GROUND_POINT_FORCE."""
-    return sum(_patch_loads(fe, ground_patch(fe, link, k, length), GROUND_POINT_FORCE)
+    return sum(patch_loads(fe, ground_patch(fe, link, k, length), GROUND_POINT_FORCE)
                for k in range(9))
 
 
 def roller_loads(fe: QuadraticLinkFE, link: Link, width: float | None = None) -> np.ndarray:
     """The ``roller`` case (3n,), N: a strip (``width``: see :func:`rail_strip`) on each
     front rail half at ROLLER_STATION."""
-    return sum(_patch_loads(fe, rail_strip(fe, link, ROLLER_STATION, s, width),
+    return sum(patch_loads(fe, rail_strip(fe, link, ROLLER_STATION, s, width),
                             (0.0, -ROLLER_FORCE, 0.0)) for s in (-1, 1))
 
 
@@ -138,12 +99,9 @@ def exclusion_mask(fe: QuadraticLinkFE, link: Link, points: np.ndarray) -> np.nd
     rear = np.arctan2(c[:, 1], c[:, 0] + g.pitch / 2)
     zones.append((np.unique(bush[np.abs(np.abs(rear) - np.pi) < np.radians(
         q.tooth_half_angle)]), arc))
-    out = np.zeros(len(points), bool)
+    out = sharp_zone(fe, link, points)
     for nodes, d in zones:
         out |= cKDTree(fe.mesh.nodes[nodes]).query(points)[0] < d
-    if fe.sharp:
-        sharp = np.concatenate(fe.sharp)
-        out |= cKDTree(sharp).query(points)[0] < max(3 * q.fillet_radius, 0.005)
     return out
 
 
@@ -268,7 +226,7 @@ def _basis_loads(fe: QuadraticLinkFE, link: Link) -> dict:
     kind, loads = [], []
     for x in STATIONS:
         kind.append(("station", x))
-        loads.append(_patch_loads(fe, rail_strip(fe, link, x, 1), (0, -ROLLER_FORCE, 0)))
+        loads.append(patch_loads(fe, rail_strip(fe, link, x, 1), (0, -ROLLER_FORCE, 0)))
     front = fe.mesh.faces[fe.mesh.face_sets["front_bore"]]
     for a in ANGLES:
         kind.append(("angle", a))

@@ -199,6 +199,18 @@ def locate(fe: QuadraticLinkFE, points: np.ndarray, candidates: int = 40
     return e, xi
 
 
+def sharp_zone(fe: QuadraticLinkFE, link: Link, points: np.ndarray) -> np.ndarray:
+    """True for the points (m, 3) within three fillet radii (at least 5 mm) of an edge the
+    solid leaves sharp (``fe.sharp``; singular: their stress grows without bound with
+    refinement, so they are no result)."""
+    from scipy.spatial import cKDTree
+
+    if not fe.sharp:
+        return np.zeros(len(points), bool)
+    r = max(3 * link.quadratic.fillet_radius, 0.005)
+    return cKDTree(np.concatenate(fe.sharp)).query(points)[0] < r
+
+
 def point_stresses(fe: QuadraticLinkFE, points: np.ndarray, u: np.ndarray) -> np.ndarray:
     """The stress field at points (m, 3) inside the link (k, m, 6), Pa, for displacements u
     (3n, k): each point located in its tet (:func:`locate`) and the element's own field

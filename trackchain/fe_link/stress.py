@@ -22,24 +22,28 @@ def element_stresses(nodes: np.ndarray, hexes: np.ndarray, D: np.ndarray,
 
 
 def nodal_stresses(nodes: np.ndarray, tets: np.ndarray, D: np.ndarray,
-                   u: np.ndarray) -> np.ndarray:
+                   u: np.ndarray, chunk: int = 16) -> np.ndarray:
     """Averaged nodal stresses of a tet10 mesh (n, 6), Pa, or (k, n, 6) for u (3n, k): each
     element's own stress at its ten nodes, averaged over the elements that share the node
     (unweighted, as ANSYS's and Abaqus's averaged nodal output). Surface nodes get the
     average over the elements that touch them; the element field is quadratic-displacement,
     linear-strain, so a node's value is its elements' exact field there, not an extrapolation.
+    ``chunk`` columns of u at a time (the element stresses of a chunk: 16 x ne x 60 values).
     """
     dofs = element_dofs(tets)
-    Bn = tet10.nodal_B(nodes[tets])  # (ne, 10, 6, 30)
+    DB = np.einsum("ij,eajk->eaik", D, tet10.nodal_B(nodes[tets]))  # (ne, 10, 6, 30)
     single = u.ndim == 1
-    U = u[dofs][..., None] if single else u[dofs]  # (ne, 30, k)
-    s = np.einsum("ij,eajk,ekm->meai", D, Bn, U, optimize=True)  # (k, ne, 10, 6)
+    u2 = u[:, None] if single else u
     count = np.bincount(tets.ravel(), minlength=len(nodes)).astype(float)
-    out = np.zeros((s.shape[0], len(nodes), 6))
-    for m in range(s.shape[0]):
-        for c in range(6):
-            out[m, :, c] = np.bincount(tets.ravel(), weights=s[m, :, :, c].ravel(),
-                                       minlength=len(nodes))
+    flat = tets.ravel()
+    out = np.zeros((u2.shape[1], len(nodes), 6))
+    for m0 in range(0, u2.shape[1], chunk):
+        U = u2[:, m0:m0 + chunk][dofs]  # (ne, 30, c)
+        s = np.einsum("eaik,ekm->meai", DB, U, optimize=True)  # (c, ne, 10, 6)
+        for m in range(s.shape[0]):
+            for c in range(6):
+                out[m0 + m, :, c] = np.bincount(flat, weights=s[m, :, :, c].ravel(),
+                                                minlength=len(nodes))
     out /= np.maximum(count, 1.0)[None, :, None]
     return out[0] if single else out
 

@@ -23,11 +23,13 @@ from trackchain.io.schema import (
     CHUNK_ROWS,
     COMPRESS_ABOVE,
     FORMAT_VERSION,
+    PATCH_NAMES,
     POSTPROC_FORMAT,
     RESULTS_FORMAT,
     CorrectedRecord,
     EveryLinkRecord,
     EveryStepLoads,
+    EveryStepPatches,
     FatigueRecord,
     FlexibleRecord,
     PostprocRecord,
@@ -168,7 +170,8 @@ def _decoded(a: np.ndarray, dtype: str) -> np.ndarray:
 def write_results(path: str | Path, record: RunRecord) -> Path:
     """Write the records of a run to ``path`` (HDF5) atomically, with its every-step
     records (``record.every_step``) under ``every_step/``."""
-    subs = {g: getattr(record, g) for g in ("every_step", "flexible", "every_step_loads")
+    subs = {g: getattr(record, g) for g in ("every_step", "flexible", "every_step_loads",
+                                            "every_step_patches")
             if getattr(record, g) is not None}
     return _write(path, RESULTS_FORMAT, record, subs)
 
@@ -182,7 +185,8 @@ def read_results(path: str | Path) -> RunRecord:
     arrays, values, info_cls, subs = _read(path, RESULTS_FORMAT, RunRecord, "results",
                                            {"every_step": RunRecord,
                                             "flexible": FlexibleRecord,
-                                            "every_step_loads": EveryStepLoads})
+                                            "every_step_loads": EveryStepLoads,
+                                            "every_step_patches": EveryStepPatches})
     try:
         values["params"] = params_from_dict(with_postproc_tables(values["params"]))
     except InputError as exc:
@@ -231,8 +235,19 @@ def read_results(path: str | Path) -> RunRecord:
                                   f"link's components {COMPACT_NAMES[0]} ... at every step "
                                   f"({info.dt:g} s) of the records' times")
         loads = build(EveryStepLoads, loads, None)
+    patches = subs.get("every_step_patches")
+    if patches is not None:
+        if (list(patches["link_number"]) != list(top.link_bodies)
+                or tuple(patches["names"]) != PATCH_NAMES
+                or not np.array_equal(patches["time"][::round(info.output_dt / info.dt)],
+                                      arrays["time"])):
+            raise FileFormatError(f"{path}: group every_step_patches does not hold every "
+                                  f"link's values {PATCH_NAMES[0]} ... at every step "
+                                  f"({info.dt:g} s) of the records' times")
+        patches = build(EveryStepPatches, patches, None)
     return dataclasses.replace(build(RunRecord, arrays, info), every_step=every,
-                               flexible=flexible, every_step_loads=loads)
+                               flexible=flexible, every_step_loads=loads,
+                               every_step_patches=patches)
 
 
 def _check_flexible(path, info, sub: dict | None, times: np.ndarray) -> FlexibleRecord | None:

@@ -196,6 +196,31 @@ class EveryStepLoads:
                                 "(lzf-compressed, one chunk a link)")
 
 
+# the values of every_step_patches/ (trackchain.postproc.patch_loads)
+N_GROUND_POINTS = 9
+RAIL_FIELDS = ("x", "spread", "Fx", "Fy", "Fz")
+PATCH_NAMES = tuple(f"ground.{k}.F{a}" for k in range(N_GROUND_POINTS) for a in "xyz") + tuple(
+    f"rail{r}.{f}" for r in range(2) for f in RAIL_FIELDS)
+
+
+@dataclass(frozen=True)
+class EveryStepPatches:
+    """Where each contact load acts on every link at every step (``every_step_patches/`` in
+    results.h5; runs from 2026-12-22 on): the patch route's loads (docs/link-stress.md
+    section 21, :mod:`trackchain.postproc.patch_loads`)."""
+
+    time: np.ndarray = ds(("s",), "s", "", "every step's time, t = 0 ... t_end")
+    link_number: np.ndarray = ds(("L",), "", "", "link numbers, right chain then left", "int")
+    names: np.ndarray = ds(("P",), "", "", "the values: 'ground.<k>.F<x|y|z>' each grouser "
+                           "point's force, then 'rail<r>.x', '.spread', '.F<x|y|z>' per rail",
+                           "str")
+    values: np.ndarray = ds(("L", "P", "s"), "N, m", "link",
+                            "each grouser point's ground force; each rail's wheel contacts' "
+                            "force-weighted station, spread and summed force (held over the "
+                            "step ending at the record); single precision, one lzf series "
+                            "per link")
+
+
 @dataclass(frozen=True)
 class RunInfo:
     run_id: str = attr("", "unique id of the run (also in summary.json and postproc.h5)", "str")
@@ -233,6 +258,9 @@ class RunRecord:
     # every link's load components at every step (``every_step_loads/``); None if not kept
     every_step_loads: EveryStepLoads | None = field(default=None,
                                                     metadata={"sub_record": True})
+    # where the contact loads act on every link at every step (``every_step_patches/``)
+    every_step_patches: EveryStepPatches | None = field(default=None,
+                                                        metadata={"sub_record": True})
 
     @property
     def params(self):
@@ -667,6 +695,12 @@ components (the five loaded sets' forces and moments, then the angular velocity)
 lzf-compressed series (chunk) per link:
 
 {markdown_table(EveryStepLoads)}
+
+Datasets under `every_step_patches/` (runs from 2026-12-22 on; link-stress.md section 21):
+where each contact load acts on every link at every step, `P` the 37 values (the nine
+grouser points' forces, each rail's contact station, spread and force), link frame:
+
+{markdown_table(EveryStepPatches)}
 
 ## postproc.h5
 

@@ -13,11 +13,20 @@ import math
 
 import numpy as np
 
-from trackchain.io.schema import EveryStepLoads, FlexibleRecord, RunInfo, RunRecord, build, datasets
+from trackchain.io.schema import (
+    EveryStepLoads,
+    EveryStepPatches,
+    FlexibleRecord,
+    RunInfo,
+    RunRecord,
+    build,
+    datasets,
+)
 from trackchain.kinematics import omega_body, rotation_from_ep
 from trackchain.model.contact.states import ContactForces, application_points
 from trackchain.model.coupling import Runner
 from trackchain.model.flexible import named_stresses
+from trackchain.postproc.patch_loads import PATCH_DTYPE, PATCH_NAMES, patch_record
 from trackchain.topology import CONTACT_KINDS, SIDES
 
 
@@ -352,6 +361,9 @@ class LoadRecorder:
         # bore read from Exudyn (as the recorder's)
         self.bus = rec.law_rows.astype(np.int64)
         self.out = np.zeros((len(rec.links), len(COMPACT_NAMES), steps + 1))
+        # where the contact loads act (postproc.patch_loads), single precision
+        self.patches = np.zeros((len(rec.links), len(PATCH_NAMES), steps + 1), PATCH_DTYPE)
+        self._patch_step = np.zeros((len(rec.links), len(PATCH_NAMES)))
         self.t: list[float] = []
 
     def record(self, t: float, coords: tuple, cf: ContactForces) -> None:
@@ -365,6 +377,9 @@ class LoadRecorder:
         self.setup.step(coords[0], coords[1], self.brows, ae, self.ae_index, cut_forces(r),
                         cf.per_kind, cf.moments, self.out[:, :, len(self.t)], self.bus,
                         given, Fg, Mg)
+        A = rotation_from_ep(coords[0][self.brows[self.rec.link_rows], 3:])
+        patch_record(A, cf.ground_points, cf.rail_contacts, self._patch_step)
+        self.patches[:, :, len(self.t)] = self._patch_step
         self.t.append(t)
 
     def to_record(self) -> EveryStepLoads:
@@ -372,3 +387,10 @@ class LoadRecorder:
         return EveryStepLoads(time=np.array(self.t, float),
                               link_number=np.array(self.rec.links, int),
                               names=np.array(self.names), components=self.out[..., :n])
+
+    def patch_record(self) -> EveryStepPatches:
+        """Where the contact loads acted on every link at every step so far."""
+        n = len(self.t)
+        return EveryStepPatches(time=np.array(self.t, float),
+                                link_number=np.array(self.rec.links, int),
+                                names=np.array(PATCH_NAMES), values=self.patches[..., :n])

@@ -241,7 +241,8 @@ def run(params: Params, t_end: float | None = None, dt: float | None = None,
         record = dataclasses.replace(record, every_step=every.to_record(info))
     if flex is not None:
         record = dataclasses.replace(record, flexible=flex.to_record())
-    record = dataclasses.replace(record, every_step_loads=loads.to_record())
+    record = dataclasses.replace(record, every_step_loads=loads.to_record(),
+                                 every_step_patches=loads.patch_record())
     t3 = time.perf_counter()
     r.timing["record"] += t2 - t1
     r.timing["every_step"] += t3 - t2

@@ -61,7 +61,39 @@ def assert_same(reference: ContactModel, model: ContactModel, links: BodyStates,
             err = np.abs(x - y).max()
             assert err <= RTOL * scale, (name, err, scale)
     assert b.link_R is links.R
+    # where the forces act: each grouser point's force, each rail's contact sums (fn, fn x,
+    # fn x^2 with x < 0.12 m, the force)
+    scale_x = np.array([1.0, 0.12, 0.12**2, 1.0, 1.0, 1.0])
+    assert np.abs(a.ground_points - b.ground_points).max() <= RTOL * f_scale
+    assert np.all(np.abs(a.rail_contacts - b.rail_contacts) <= RTOL * f_scale * scale_x)
+    assert_where_they_act(reference, a, links)
     return a
+
+
+def assert_where_they_act(model: ContactModel, cf, links: BodyStates) -> None:
+    """The grouser points' forces sum to the ground's force, and their moments about the
+    centres of mass to its moment; the rails' forces sum to the idler's, rollers' and
+    carrier's; where each of a link's rails holds at most one contact (fn x^2 fn = (fn x)^2),
+    those forces at (x, rail_top, rail_z) give those kinds' moments: the contact model's own
+    points."""
+    k = {name: KINDS.index(name) for name in KINDS}
+    scale = max(np.abs(cf.per_kind).max(), 1.0)
+    arms = np.einsum("lij,pj->lpi", links.A, model.ground_pts)  # (2n, 9, 3) global
+    assert np.allclose(cf.ground_points.sum(1), cf.per_kind[k["ground"]], rtol=0,
+                       atol=1e-12 * scale)
+    assert np.allclose(np.cross(arms, cf.ground_points).sum(1), cf.moments[k["ground"]],
+                       rtol=0, atol=1e-12 * scale)
+    wheels = [k["rollers"], k["carrier"], k["idler"]]
+    F = cf.rail_contacts[..., 3:]
+    assert np.allclose(F.sum(1), cf.per_kind[wheels].sum(0), rtol=0, atol=1e-12 * scale)
+    fn, fnx, fnxx = (cf.rail_contacts[..., c] for c in range(3))
+    single = np.all(np.abs(fnxx * fn - fnx**2) <= 1e-9 * np.maximum(fnx**2, 1e-12), 1)
+    x = np.divide(fnx, fn, out=np.zeros_like(fn), where=fn != 0)
+    p = np.stack([x, np.full_like(x, model.rail_top), np.broadcast_to(model.rail_z, x.shape)],
+                 -1) - model.com  # (2n, 2, 3) CoM -> contact, link frame
+    M = np.cross(np.einsum("lij,lrj->lri", links.A, p), F).sum(1)
+    assert np.allclose(M[single], cf.moments[wheels].sum(0)[single], rtol=0,
+                       atol=1e-9 * scale)
 
 
 def _rotations(rng, n: int, angle: float) -> np.ndarray:

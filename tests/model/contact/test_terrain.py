@@ -265,9 +265,11 @@ def test_the_kernel_computes_the_numpy_terrain(parts, kind, soil, case):
         b = fast.evaluate(links, wheels, dt)
         scale = np.abs(a.per_kind).max()
         assert scale > 0
-        for name in ("per_kind", "moments", "link_force", "link_torque"):
+        for name in ("per_kind", "moments", "link_force", "link_torque", "ground_points"):
             assert np.allclose(getattr(a, name), getattr(b, name), rtol=0,
                                atol=1e-9 * scale), name
+        ground = a.per_kind[CONTACT_KINDS.index("ground")]
+        assert np.allclose(b.ground_points.sum(1), ground, rtol=0, atol=1e-12 * scale)
         if kind == "soil":
             g, h = ref.ground, fast.ground
             assert np.array_equal(g.pending_cell, h.pending_cell)

@@ -134,13 +134,16 @@ class ContactModel:
         moment = np.zeros((len(CONTACT_KINDS), 2, n, 3))
         wf = np.zeros((2, ns, 3))
         wt = np.zeros((2, ns, 3))
-        self._ground(L, per_kind, moment, dt)
-        self._rails(L, W, per_kind, moment, wf, wt, dt)
+        points = np.zeros((2, n, len(self.ground_pts), 3))
+        rails = np.zeros((2, n, 2, 6))
+        self._ground(L, per_kind, moment, dt, points)
+        self._rails(L, W, per_kind, moment, wf, wt, dt, rails)
         self._sprocket(L, W, per_kind, moment, wf, wt)
         per_kind = per_kind.reshape(len(CONTACT_KINDS), 2 * n, 3)
         moment = moment.reshape(len(CONTACT_KINDS), 2 * n, 3)
         return ContactForces(per_kind, moment, per_kind.sum(0), moment.sum(0),
-                             wf.reshape(-1, 3), wt.reshape(-1, 3), links.R)
+                             wf.reshape(-1, 3), wt.reshape(-1, 3), links.R,
+                             points.reshape(2 * n, -1, 3), rails.reshape(2 * n, 2, 6))
 
     def jacobians(self, links: BodyStates, wheels: BodyStates, dt: float,
                   base: ContactForces):
@@ -156,11 +159,12 @@ class ContactModel:
         return link_jacobians(lambda L: self.evaluate(L, wheels, dt), links, base)
 
     # ------------------------------------------------------------------------------------
-    def _ground(self, L: BodyStates, per_kind, moment, dt: float) -> None:
+    def _ground(self, L: BodyStates, per_kind, moment, dt: float, points) -> None:
         """Nine grouser points of every link within reach of the road (Y = 0, or the bump
-        case's profile: height and normal under each point, ``bump_profile``)."""
+        case's profile: height and normal under each point, ``bump_profile``); each point's
+        force also into ``points`` (2, n, 9, 3)."""
         if self.ground.kind != FLAT:
-            return self._ground_terrain(L, per_kind, moment, dt)
+            return self._ground_terrain(L, per_kind, moment, dt, points)
         c = self.p.contact
         reach = np.linalg.norm(self.ground_pts, axis=1).max()
         above = L.R[..., 1]
@@ -192,6 +196,7 @@ class ContactModel:
         else:
             f += fn[..., None] * nrm
         k = CONTACT_KINDS.index("ground")
+        points[si, li] = f
         per_kind[k, si, li] = f.sum(1)
         moment[k, si, li] = cross(r, f).sum(1)
 
@@ -213,7 +218,7 @@ class ContactModel:
             h, hx = h + hb, hx + sb
         return h, hx, hz
 
-    def _ground_terrain(self, L: BodyStates, per_kind, moment, dt: float) -> None:
+    def _ground_terrain(self, L: BodyStates, per_kind, moment, dt: float, points) -> None:
         """The grouser points on a rigid profile (Kelvin-Voigt normal, Coulomb friction, as
         the flat road) or on the soil (Bekker-Wong pressure with memory over each point's
         share of the ground, Janosi-Hanamoto shear along its shear displacement); the soil's
@@ -271,12 +276,15 @@ class ContactModel:
             G.pending_sinkage[flat] = delta.reshape(-1)
         f = ft[..., :1] * ex + ft[..., 1:] * ez + fn[..., None] * nrm
         k = CONTACT_KINDS.index("ground")
+        points[si, li] = f
         per_kind[k, si, li] = f.sum(1)
         moment[k, si, li] = cross(r, f).sum(1)
 
-    def _rails(self, L: BodyStates, W: BodyStates, per_kind, moment, wf, wt, dt: float
-               ) -> None:
-        """Idler, rollers and carrier on both rails of every link, surface and edge contact.
+    def _rails(self, L: BodyStates, W: BodyStates, per_kind, moment, wf, wt, dt: float,
+               rails) -> None:
+        """Idler, rollers and carrier on both rails of every link, surface and edge contact;
+        each link rail's contact sums also into ``rails`` (2, n, 2, 6)
+        (:class:`ContactForces`' rail_contacts).
 
         The wheel's stiffness and damping are those of the link-wheel pair (the paper states one
         contact condition per pair, the wheel centre in the link frame), shared equally by the
@@ -326,6 +334,9 @@ class ContactModel:
                                             self.wheel_rim_mass[wp], dt))
             ft = law.coulomb(vt, fn, c.wheel.friction, v_reg[:, None])
             f = -fn[:, None] * n_g + ft  # on the link
+            x = q[hit, 0]
+            np.add.at(rails, (sp, lp, hit // m), np.concatenate(
+                [np.stack([fn, fn * x, fn * x * x], -1), f], -1))
             self._accumulate(per_kind, moment, wf, wt, sp, lp, wp,
                              self.wheel_kind[wp], f, r_l, r_w)
         near_stop = np.abs(clp[:, 1] - self.rail_top - radius) < 0.02

@@ -136,7 +136,8 @@ def corrected_forces(base: ContactForces, jac: LinkJacobians, change: np.ndarray
     per_kind = base.per_kind + d[:, :, :3]
     moments = base.moments + d[:, :, 3:]
     return ContactForces(per_kind, moments, per_kind.sum(0), moments.sum(0), base.wheel_force,
-                         base.wheel_torque, base.link_R)
+                         base.wheel_torque, base.link_R, base.ground_points,
+                         base.rail_contacts)
 
 
 def wheel_of_contact(cf: ContactForces, wheels_R: np.ndarray, wheel_kind: np.ndarray,
@@ -245,7 +246,8 @@ def settle(lin: Linearisation, q: np.ndarray, qt: np.ndarray, compiled: bool = T
                   lin.G, np.ascontiguousarray(dq), np.ascontiguousarray(dqt), lin.wheel_of,
                   np.ascontiguousarray(lin.wheels_R), per_kind, moments, f_w, m_w)
         links = ContactForces(per_kind, moments, per_kind.sum(0), moments.sum(0),
-                              b.wheel_force, b.wheel_torque, b.link_R)
+                              b.wheel_force, b.wheel_torque, b.link_R, b.ground_points,
+                              b.rail_contacts)
         return links, f_w, m_w
     links = corrected_forces(b, lin.jac, state_change(lin.G, dq, dqt))
     f_w, m_w = wheel_reactions(b, links, lin.wheel_of, dq[:, :3], lin.wheels_R)

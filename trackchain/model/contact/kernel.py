@@ -67,8 +67,11 @@ N_I = 5
 # columns of the scratch arrays
 P_CL, P_AX = 0, 3  # rail pairs: wheel centre and axis in the link frame
 N_P = 6
-H_FN, H_NG, H_RL, H_RW, H_VT = 0, 1, 4, 7, 10  # rail hits
-N_H = 13
+H_FN, H_NG, H_RL, H_RW, H_VT, H_RAIL, H_QX = 0, 1, 4, 7, 10, 13, 14  # rail hits
+N_H = 15
+# columns of a link rail's contact sums (ContactForces.rail_contacts)
+R_FN, R_FNX, R_FNXX, R_F = 0, 1, 2, 3
+N_R = 6
 
 
 @njit(cache=True)
@@ -136,8 +139,9 @@ def _side_stop(i, wk, pen, LR, LA, Lv, Lw, WR, Wv, Ww, fc, ic, per_kind, moment,
 
 @njit(cache=True)
 def _ground(LR, LA, Lv, Lw, gp, fc, ic, dt, bump_on, bump_h, bump_l, bump_s, per_kind, moment,
-            gs):
-    """ContactModel._ground: the grouser points of every link within reach of the road."""
+            gs, gpt):
+    """ContactModel._ground: the grouser points of every link within reach of the road
+    (each point's force also into gpt (2n, 9, 3))."""
     kg = ic[I_GROUND]
     k_g, d_g = fc[F_K_GROUND], fc[F_D_GROUND]
     mu_l, mu_t = fc[F_MU_LONG], fc[F_MU_LAT]
@@ -190,15 +194,17 @@ def _ground(LR, LA, Lv, Lw, gp, fc, ic, dt, bump_on, bump_h, bump_l, bump_s, per
                 f0 = f0 + fn * gs[p, G_N]
                 f1 = f1 + fn * gs[p, G_N + 1]
                 f2 = f2 + fn * gs[p, G_N + 2]
+            gpt[i, p, 0], gpt[i, p, 1], gpt[i, p, 2] = f0, f1, f2
             sum_point_force(p, f0, f1, f2, gs, acc)
         store_link_force(kg, i, acc, per_kind, moment)
 
 
 @njit(cache=True)
 def _rails(LR, LA, Lv, Lw, WR, WA, Wv, Ww, fc, ic, radius_w, rim_mass, wheel_kind, dt,
-           per_kind, moment, wf, wt, pair_i, pair_f, hit_i, hit_f, on_wheel):
+           per_kind, moment, wf, wt, pair_i, pair_f, hit_i, hit_f, on_wheel, rails):
     """ContactModel._rails: idler, rollers and carrier on both rails of every link within
-    reach, surface and edge contact, then the side stops of the pairs near the rail top."""
+    reach, surface and edge contact, then the side stops of the pairs near the rail top
+    (each link rail's contact sums also into rails (2n, 2, N_R))."""
     n, ns = ic[I_N], ic[I_NS]
     half, top = fc[F_RAIL_HALF], fc[F_RAIL_TOP]
     c0, c1, c2 = fc[F_COM], fc[F_COM + 1], fc[F_COM + 2]
@@ -280,6 +286,7 @@ def _rails(LR, LA, Lv, Lw, WR, WA, Wv, Ww, fc, ic, radius_w, rim_mass, wheel_kin
             hit_f[nh, H_VT] = v0 - ddot * ng0
             hit_f[nh, H_VT + 1] = v1 - ddot * ng1
             hit_f[nh, H_VT + 2] = v2 - ddot * ng2
+            hit_f[nh, H_RAIL], hit_f[nh, H_QX] = rail, qx
             on_wheel[wk] += fn
             nh += 1
     # friction: the link sees its pair's damper, a wheel's rim the sum over all its pairs
@@ -296,6 +303,13 @@ def _rails(LR, LA, Lv, Lw, WR, WA, Wv, Ww, fc, ic, radius_w, rim_mass, wheel_kin
         f0 = -fn * hit_f[h, H_NG] + -mu * fn * vt0 / den
         f1 = -fn * hit_f[h, H_NG + 1] + -mu * fn * vt1 / den
         f2 = -fn * hit_f[h, H_NG + 2] + -mu * fn * vt2 / den
+        rail, qx = int(hit_f[h, H_RAIL]), hit_f[h, H_QX]
+        rails[i, rail, R_FN] += fn
+        rails[i, rail, R_FNX] += fn * qx
+        rails[i, rail, R_FNXX] += fn * qx * qx
+        rails[i, rail, R_F] += f0
+        rails[i, rail, R_F + 1] += f1
+        rails[i, rail, R_F + 2] += f2
         _accumulate(wheel_kind[w], i, wk, f0, f1, f2,
                     hit_f[h, H_RL], hit_f[h, H_RL + 1], hit_f[h, H_RL + 2],
                     hit_f[h, H_RW], hit_f[h, H_RW + 1], hit_f[h, H_RW + 2],
@@ -414,26 +428,30 @@ def contact_forces(LR, LA, Lv, Lw, WR, WA, Wv, Ww, dt, bump_on, bump_h, bump_l, 
                    tk, tf, px, ph, z_max, shear, pend_shear, pend_cell, pend_sink,
                    fc, ic, gp, radius_w, rim_mass, wheel_kind,
                    per_kind, moment, link_force, link_torque, wf, wt,
-                   gs, pair_i, pair_f, hit_i, hit_f, on_wheel):
+                   gs, pair_i, pair_f, hit_i, hit_f, on_wheel, gpt, rails):
     """All contact forces (ContactModel.evaluate) into the outputs (overwritten) per_kind,
     moment (kinds, 2n, 3), wf, wt (2 ns, 3) on the wheels, link_force and link_torque (2n, 3)
-    the sums over the kinds. Links (2n) and wheels (2 ns) are flat, right side then left.
-    The ground: ``tk`` its law (``trackchain.terrain``: FLAT, the paper's road, or a terrain of
+    the sums over the kinds, gpt (2n, 9, 3) each grouser point's force and rails (2n, 2, N_R)
+    each link rail's contact sums (ContactForces.ground_points, .rail_contacts). Links (2n)
+    and wheels (2 ns) are flat, right side then left. The ground: ``tk`` its law
+    (``trackchain.terrain``: FLAT, the paper's road, or a terrain of
     :mod:`trackchain.model.contact.terrain_kernel`, whose arguments the others are)."""
     per_kind[:] = 0.0
     moment[:] = 0.0
     wf[:] = 0.0
     wt[:] = 0.0
+    gpt[:] = 0.0
+    rails[:] = 0.0
     if tk == FLAT:
         _ground(LR, LA, Lv, Lw, gp, fc, ic, dt, bump_on, bump_h, bump_l, bump_s, per_kind,
-                moment, gs)
+                moment, gs, gpt)
     else:
         ground_terrain(LR, LA, Lv, Lw, gp, fc, ic, dt, bump_on, bump_h, bump_l, bump_s, tk, tf,
                        px, ph, z_max, shear, pend_shear, pend_cell, pend_sink, per_kind, moment,
-                       gs, fc[F_K_GROUND], fc[F_D_GROUND], fc[F_MU_LONG], fc[F_MU_LAT],
+                       gs, gpt, fc[F_K_GROUND], fc[F_D_GROUND], fc[F_MU_LONG], fc[F_MU_LAT],
                        fc[F_V_REG], fc[F_LINK_MASS], fc[F_GROUND_REACH], ic[I_GROUND])
     _rails(LR, LA, Lv, Lw, WR, WA, Wv, Ww, fc, ic, radius_w, rim_mass, wheel_kind, dt,
-           per_kind, moment, wf, wt, pair_i, pair_f, hit_i, hit_f, on_wheel)
+           per_kind, moment, wf, wt, pair_i, pair_f, hit_i, hit_f, on_wheel, rails)
     _sprocket(LR, LA, Lv, Lw, WR, WA, Wv, Ww, fc, ic, per_kind, moment, wf, wt, pair_i,
               pair_f)
     for i in range(per_kind.shape[1]):
@@ -450,7 +468,7 @@ def link_jacobians(LR, LA, Lv, Lw, WR, WA, Wv, Ww, dt, bump_on, bump_h, bump_l, 
                    tk, tf, px, ph, z_max, shear, pend_shear, pend_cell, pend_sink, fc, ic,
                    gp, radius_w, rim_mass, wheel_kind, base_pk, base_mo, eps, J,
                    per_kind, moment, link_force, link_torque, wf, wt,
-                   gs, pair_i, pair_f, hit_i, hit_f, on_wheel, R2, A2, v2, w2):
+                   gs, pair_i, pair_f, hit_i, hit_f, on_wheel, gpt, rails, R2, A2, v2, w2):
     """contact_jacobian.link_jacobians compiled: forward differences of contact_forces, every
     link perturbed at once in each of 12 directions (position, rotation about the global
     axes, velocity, angular velocity; steps ``eps`` (4,)), into J (kinds, 2n, 6, 12) from
@@ -483,7 +501,8 @@ def link_jacobians(LR, LA, Lv, Lw, WR, WA, Wv, Ww, dt, bump_on, bump_h, bump_l, 
         contact_forces(R2, A2, v2, w2, WR, WA, Wv, Ww, dt, bump_on, bump_h, bump_l, bump_s,
                        tk, tf, px, ph, z_max, shear, pend_shear, pend_cell, pend_sink, fc, ic,
                        gp, radius_w, rim_mass, wheel_kind, per_kind, moment, link_force,
-                       link_torque, wf, wt, gs, pair_i, pair_f, hit_i, hit_f, on_wheel)
+                       link_torque, wf, wt, gs, pair_i, pair_f, hit_i, hit_f, on_wheel, gpt,
+                       rails)
         for k in range(per_kind.shape[0]):
             for i in range(nl):
                 for c3 in range(3):
@@ -578,6 +597,7 @@ class ContactKernel:
         per_kind, moment = np.empty((nk, nl, 3)), np.empty((nk, nl, 3))
         link_force, link_torque = np.empty((nl, 3)), np.empty((nl, 3))
         wf, wt = np.empty((nw, 3)), np.empty((nw, 3))
+        gpt, rails = np.empty((nl, len(self.gp), 3)), np.empty((nl, 2, N_R))
         on = bump is not None
         bh, bl, bs = map(float, bump) if on else (0.0, 1.0, 0.0)
         G = self.ground
@@ -588,8 +608,9 @@ class ContactKernel:
                        self.radius_w, self.rim_mass,
                        self.wheel_kind, per_kind, moment, link_force, link_torque, wf, wt,
                        self.gs, self.pair_i, self.pair_f, self.hit_i, self.hit_f,
-                       self.on_wheel)
-        return ContactForces(per_kind, moment, link_force, link_torque, wf, wt, links.R)
+                       self.on_wheel, gpt, rails)
+        return ContactForces(per_kind, moment, link_force, link_torque, wf, wt, links.R, gpt,
+                             rails)
 
     def jacobians(self, links: BodyStates, wheels: BodyStates, dt: float,
                   bump: tuple[float, float, float] | None, base: ContactForces,
@@ -611,6 +632,7 @@ class ContactKernel:
                        np.asarray(eps, dtype=np.float64), J, np.empty((nk, nl, 3)),
                        np.empty((nk, nl, 3)), np.empty((nl, 3)), np.empty((nl, 3)),
                        np.empty((nw, 3)), np.empty((nw, 3)), self.gs, self.pair_i,
-                       self.pair_f, self.hit_i, self.hit_f, self.on_wheel, np.empty_like(R),
+                       self.pair_f, self.hit_i, self.hit_f, self.on_wheel,
+                       np.empty((nl, len(self.gp), 3)), np.empty((nl, 2, N_R)), np.empty_like(R),
                        np.empty_like(A), np.empty_like(v), np.empty_like(w))
         return J

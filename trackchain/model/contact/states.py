@@ -29,7 +29,16 @@ class ContactForces:
     (6, n_links, 3) N m its moment about the link's centre of mass (global); link_force/
     link_torque (n_links, 3) resultant at each link's centre of mass; wheel_force/wheel_torque
     (n_wheels, 3) on the wheels (about their centres); link_R (n_links, 3) m the links'
-    centres of mass the moments are taken about."""
+    centres of mass the moments are taken about.
+
+    Where the forces act, for the link's stress (docs/link-stress.md section 21), from the
+    contact evaluation itself (with the implicit coupling: of the linearisation point, whose
+    corrected forces differ from them by the step's linear change): ground_points
+    (n_links, 9, 3) N each grouser point's ground force, global (sums to per_kind's ground);
+    rail_contacts (n_links, 2, 6) per rail (0: z < 0, 1: z > 0) the sums over its wheel
+    contacts (idler, rollers, carrier; not the side stops) of the normal force fn, N, of fn x
+    and fn x^2 (x the contact's station along the rail, link frame, m) and the force (3) on
+    the link, global N. None where not evaluated (the zero forces before the first step)."""
 
     per_kind: np.ndarray
     moments: np.ndarray
@@ -38,6 +47,8 @@ class ContactForces:
     wheel_force: np.ndarray
     wheel_torque: np.ndarray
     link_R: np.ndarray
+    ground_points: np.ndarray | None = None
+    rail_contacts: np.ndarray | None = None
 
 
 def application_points(F: np.ndarray, M: np.ndarray, R: np.ndarray) -> np.ndarray:

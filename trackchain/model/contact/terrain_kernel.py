@@ -114,9 +114,10 @@ def _soil_pressure(z, z_max, k, n, k_u, k_r):
 @njit(cache=True)
 def ground_terrain(LR, LA, Lv, Lw, gp, fc, ic, dt, bump_on, bump_h, bump_l, bump_s, tk, tf,
                    px, ph, z_max, shear, pend_shear, pend_cell, pend_sink, per_kind, moment,
-                   gs, k_g, d_g, mu_l, mu_t, v_reg0, link_mass, reach, kg):
+                   gs, gpt, k_g, d_g, mu_l, mu_t, v_reg0, link_mass, reach, kg):
     """ContactModel._ground_terrain: the grouser points of every link within reach of the
-    ground, on a rigid profile (tk RIGID) or the soil."""
+    ground, on a rigid profile (tk RIGID) or the soil (each point's force also into gpt
+    (2n, 9, 3))."""
     npt = gp.shape[0]
     soil = tk != RIGID
     nz = z_max.shape[1]
@@ -208,5 +209,6 @@ def ground_terrain(LR, LA, Lv, Lw, gp, fc, ic, dt, bump_on, bump_h, bump_l, bump
             f0 = fx * gs[p, G_EX] + fz * gs[p, G_EZ] + fn * gs[p, G_N]
             f1 = fx * gs[p, G_EX + 1] + fz * gs[p, G_EZ + 1] + fn * gs[p, G_N + 1]
             f2 = fx * gs[p, G_EX + 2] + fz * gs[p, G_EZ + 2] + fn * gs[p, G_N + 2]
+            gpt[i, p, 0], gpt[i, p, 1], gpt[i, p, 2] = f0, f1, f2
             sum_point_force(p, f0, f1, f2, gs, acc)
         store_link_force(kg, i, acc, per_kind, moment)

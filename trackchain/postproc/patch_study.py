@@ -1,0 +1,268 @@
+"""The patch route on a run, measured (scripts/patch_route_study.py; docs/link-stress.md
+section 21), free of Exudyn: one link's stress history on the filleted tet10 link from the
+run's own contact points, quasi-static and corrected (mode acceleration), with
+
+- the basis interpolation against direct static FE solves of the distributed loads at the
+  link's largest peaks (the strip at its own station, the bearings at their own angles);
+- the corrected route's mode-count convergence at the named locations and the hot spots;
+- the named locations and the dynamic/static ratios beside the paper mesh's on the same
+  loads (where the load is introduced as node-set wrenches, section 13).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from trackchain.fe_link.convergence import _peak_rss_gb
+from trackchain.fe_link.link import build_link
+from trackchain.fe_link.patch_basis import PatchBasis, build_patch_basis, patch_zone
+from trackchain.fe_link.quadratic_convergence import hot_spots, location_name
+from trackchain.fe_link.quadratic_link import (
+    InertiaRelief,
+    QuadraticLinkFE,
+    build_quadratic_link,
+    named_points,
+    point_stresses,
+    sharp_zone,
+    surface_stresses,
+)
+from trackchain.fe_link.stress import paper_measure, von_mises
+from trackchain.postproc import link_stress as ls
+from trackchain.postproc import patch_stress as ps
+from trackchain.postproc.every_link import expand
+from trackchain.postproc.pipeline import element_picks
+
+N_PEAKS = 20  # the sampled instants: the history's largest peaks
+PEAK_SEPARATION = 0.005  # s between two sampled peaks (distinct events)
+COUNTS = (40, 80, 120)  # the corrected route's mode counts (the last the study's reference)
+REPORTED_MODES = ls.STRESS_MODES["corrected"]  # 80, as the paper mesh's reported route
+LOAD = "held"  # every step's load acted unchanged over it (the every-step records)
+
+
+def largest_peaks(step_max: np.ndarray, dt: float, n: int = N_PEAKS,
+                  separation: float = PEAK_SEPARATION) -> np.ndarray:
+    """The steps (n,) of the ``n`` largest values of step_max (n_t,), each at least
+    ``separation`` s from the ones before (greedy, largest first)."""
+    gap = max(1, round(separation / dt))
+    chosen: list[int] = []
+    for k in np.argsort(-step_max):
+        if all(abs(int(k) - j) >= gap for j in chosen):
+            chosen.append(int(k))
+            if len(chosen) == n:
+                break
+    return np.array(sorted(chosen), int)
+
+
+def _named(s: np.ndarray, picks) -> np.ndarray:
+    """The paper's measure (..., P) of the named points' stresses s (..., P, 6)."""
+    return np.stack([paper_measure(k)(s[..., j, :]) for j, k in enumerate(picks)], -1)
+
+
+@dataclass
+class Prepared:
+    """A link's run loads on a filleted mesh with its patch basis: the FE link, its
+    inertia-relief solver, the basis (with modes), the every-step time (n_t,) s, compact
+    components (n_t, 33), contact values (n_t, 37) and coefficients (n_t, J), the named
+    points, the surface points (ns, 3) and the singular (sharp) and patch zones (ns,)."""
+
+    link_params: object
+    com: np.ndarray
+    fe: QuadraticLinkFE
+    solver: InertiaRelief
+    basis: PatchBasis
+    t: np.ndarray
+    compact: np.ndarray
+    values: np.ndarray
+    c: np.ndarray
+    picks: dict
+    points: np.ndarray
+    sharp: np.ndarray
+    patch: np.ndarray
+    wall_s: dict
+
+    @property
+    def dt(self) -> float:
+        return float(self.t[1] - self.t[0])
+
+
+def prepare(rec, link: int, mesh: str, n_modes: int, log=print) -> Prepared:
+    """Mesh ``mesh``, factorise, build the patch basis with ``n_modes`` modes and the
+    coefficients of link ``link``'s every-step loads in run record ``rec``."""
+    p = rec.params.link
+    com = np.asarray(rec.info.link_center_of_mass_m, float)
+    t, compact, values = ps.link_series(rec, link)
+    wall = {}
+    t0 = time.perf_counter()
+    fe = build_quadratic_link(p, mesh)
+    solver = InertiaRelief(fe)
+    wall["build_and_factorise"] = time.perf_counter() - t0
+    log(f"{mesh}: {fe.n_dofs} dofs, built and factorised in {wall['build_and_factorise']:.0f} s")
+    t0 = time.perf_counter()
+    picks = named_points(p)
+    basis = build_patch_basis(fe, p, com, solver, points=np.array(list(picks.values())),
+                              n_modes=n_modes)
+    wall["basis_and_modes"] = time.perf_counter() - t0
+    log(f"basis: {basis.n_columns} columns and {n_modes} modes in "
+        f"{wall['basis_and_modes']:.0f} s")
+    c = ps.coefficients(basis, compact, values)
+    pts = fe.mesh.nodes[basis.surface]
+    return Prepared(p, com, fe, solver, basis, t, compact, values, c, picks, pts,
+                    sharp_zone(fe, p, pts), patch_zone(fe, p, pts), wall)
+
+
+def interpolation(prep: Prepared, n_peaks: int = N_PEAKS, log=print) -> dict:
+    """The quasi-static history over every step and the ``n_peaks`` largest peaks outside
+    the sharp corners' and the patches' zones (the hot spots' places) solved directly against
+    the interpolated: the peak's error, the largest error over the surface outside the zones
+    and inside the patch zones (both of the instant's peak) and at the named points (of
+    their history's peak)."""
+    p, b, c = prep.link_params, prep.basis, prep.c
+    clear = ~(prep.sharp | prep.patch)
+    t0 = time.perf_counter()
+    peak, at, step_max = ps.surface_von_mises(b, c, mask=clear)
+    prep.wall_s["quasi_static_history"] = time.perf_counter() - t0
+    log(f"quasi-static history: {len(c)} steps over {len(b.surface)} surface nodes in "
+        f"{prep.wall_s['quasi_static_history']:.0f} s")
+    steps = largest_peaks(step_max, prep.dt, n_peaks)
+    t0 = time.perf_counter()
+    direct = np.column_stack([ps.direct_loads(prep.fe, p, prep.com, prep.compact[k],
+                                              prep.values[k]) for k in steps])
+    Ud = prep.solver.solve(direct)
+    _, Sd = surface_stresses(prep.fe, Ud)
+    named_direct = _named(point_stresses(prep.fe, b.points, Ud), prep.picks)  # (n, P)
+    prep.wall_s["direct_solves"] = time.perf_counter() - t0
+    vm_d = von_mises(Sd)  # (n, ns)
+    vm_i = von_mises(np.einsum("kj,jsi->ksi", c[steps], b.stresses))
+    zone = prep.patch & ~prep.sharp
+    err_zone = np.abs(vm_i[:, zone] - vm_d[:, zone]).max(1) if zone.any() else np.zeros(
+        len(steps))
+    vm_d, vm_i = vm_d[:, clear], vm_i[:, clear]  # the results' places
+    clear_pts = prep.points[clear]
+    x, _, F = ps.rail_contacts(prep.values)
+    named_t = _named(np.einsum("tj,jpi->tpi", c, b.point_stresses), prep.picks)  # (n_t, P)
+    named_err = (named_t[steps] - named_direct) / named_t.max(0)
+    instants = []
+    for i, k in enumerate(steps):
+        top = int(np.argmax(vm_d[i]))
+        instants.append({
+            "time_s": float(prep.t[k]), "peak_direct_Pa": float(vm_d[i].max()),
+            "peak_interpolated_Pa": float(vm_i[i].max()),
+            "peak_error": float(vm_i[i].max() / vm_d[i].max() - 1),
+            "largest_error_over_surface": float(np.abs(vm_i[i] - vm_d[i]).max()
+                                                / vm_d[i].max()),
+            "largest_error_in_patch_zones": float(err_zone[i] / vm_d[i].max()),
+            "where": location_name(p, clear_pts[top]), "point_m": clear_pts[top].tolist(),
+            "rail_stations_m": [float(v) if np.any(F[k, r]) else None
+                                for r, v in enumerate(x[k])],
+            "bearing_angles_deg": {lab: float(np.degrees(np.arctan2(
+                ps._set(prep.compact[k], lab)[1], ps._set(prep.compact[k], lab)[0])))
+                for lab in ps.BEARINGS}})
+    err = np.abs([d["peak_error"] for d in instants])
+    over = np.array([d["largest_error_over_surface"] for d in instants])
+    inzone = np.array([d["largest_error_in_patch_zones"] for d in instants])
+    return {"peaks": instants,
+            "peak_error": {"max_abs": float(err.max()), "median_abs": float(np.median(err))},
+            "largest_error_over_surface": {"max": float(over.max()),
+                                           "median": float(np.median(over))},
+            "largest_error_in_patch_zones": {"max": float(inzone.max()),
+                                             "median": float(np.median(inzone))},
+            "named_error_of_peak_max_abs": {k: float(np.abs(named_err[:, j]).max())
+                                            for j, k in enumerate(prep.picks)},
+            "quasi_static_surface_peak": _spot(p, prep.points, peak, at, prep.t, clear),
+            "patch_zone_peak": _spot(p, prep.points, peak, at, prep.t,
+                                     prep.patch & ~prep.sharp),
+            "sharp_corner_peak": _spot(p, prep.points, peak, at, prep.t, prep.sharp)}
+
+
+def _spot(link, pts, peak, at, t, mask) -> dict:
+    """The largest peak among the surface nodes ``mask``: value, place, name, time."""
+    i = np.flatnonzero(mask)[int(np.argmax(peak[mask]))]
+    return {"max_Pa": float(peak[i]), "where": location_name(link, pts[i]),
+            "point_m": pts[i].tolist(), "time_s": float(t[at[i]])}
+
+
+def dynamic(prep: Prepared, counts=COUNTS, log=print) -> dict:
+    """The corrected route with each mode count: the named locations' peaks (dynamic and
+    quasi-static, their ratio) and, at the reported count, the ten hottest surface spots
+    outside the sharp and patch zones with their ratios; every count's change against the
+    largest at the named locations and at those spots."""
+    p, b, c, dt = prep.link_params, prep.basis, prep.c, prep.dt
+    named_model = ps.stress_model(b, at_points=True)
+    surface_model = ps.stress_model(b)
+    static_named = _named(ls.route_stress(named_model, "quasi_static", c, dt).at(
+        range(len(prep.picks))), prep.picks).max(0)
+    t0 = time.perf_counter()
+    static_peak = ls.route_stress(surface_model, "quasi_static", c, dt).peaks()
+    P, _ = ls.modal_response(surface_model, c, dt, LOAD)
+    named, peaks = {}, {}
+    for n in counts:
+        h = ls.route_stress(named_model, "corrected", c, dt, LOAD, n, P[:, :n])
+        named[n] = _named(h.at(range(len(prep.picks))), prep.picks).max(0)
+        peaks[n] = ls.route_stress(surface_model, "corrected", c, dt, LOAD, n,
+                                   P[:, :n]).peaks()
+        log(f"corrected route, {n} modes: {time.perf_counter() - t0:.0f} s")
+    prep.wall_s["corrected_histories"] = time.perf_counter() - t0
+    ref = max(counts)
+    rep = REPORTED_MODES if REPORTED_MODES in counts else ref
+    clear = ~(prep.sharp | prep.patch)
+    spots = hot_spots(prep.points, peaks[rep], ~clear)
+    return {
+        "counts": list(counts), "reported_modes": rep,
+        "frequencies_hz": (b.omega / (2 * np.pi)).tolist(),
+        "named": {k: {"peak_dynamic_Pa": float(named[rep][j]),
+                      "peak_static_Pa": float(static_named[j]),
+                      "ratio_dynamic_static": float(named[rep][j] / static_named[j]),
+                      "change_with_modes": {str(n): float(named[n][j] / named[ref][j] - 1)
+                                            for n in counts}}
+                  for j, k in enumerate(prep.picks)},
+        "hot_spots": [{"where": location_name(p, prep.points[i]),
+                       "point_m": prep.points[i].tolist(),
+                       "peak_dynamic_Pa": float(peaks[rep][i]),
+                       "peak_static_Pa": float(static_peak[i]),
+                       "ratio_dynamic_static": float(peaks[rep][i] / static_peak[i]),
+                       "change_with_modes": {str(n): float(peaks[n][i] / peaks[ref][i] - 1)
+                                             for n in counts}} for i in spots],
+        "zones": {"sharp_nodes": int(prep.sharp.sum()), "patch_nodes": int(prep.patch.sum()),
+                  "surface_nodes": len(prep.points)},
+    }
+
+
+def paper_mesh(rec, compact: np.ndarray, dt: float, n_modes: int = REPORTED_MODES) -> dict:
+    """The paper mesh's corrected and quasi-static peaks at its named elements on the same
+    loads (the sets' wrenches spread over its node sets, section 13)."""
+    fe = build_link(rec.params.link, "paper")
+    model = ls.stress_model(fe, n_modes)
+    picks = element_picks(fe)
+    c = expand(compact)
+    out = {}
+    for route in ("corrected", "quasi_static"):
+        s = ls.route_stress(model, route, c, dt, LOAD).at(list(picks.values()))
+        out[route] = _named(s, picks).max(0)
+    return {k: {"peak_dynamic_Pa": float(out["corrected"][j]),
+                "peak_static_Pa": float(out["quasi_static"][j]),
+                "ratio_dynamic_static": float(out["corrected"][j] / out["quasi_static"][j])}
+            for j, k in enumerate(picks)}
+
+
+def route_study(rec, link: int = 50, mesh: str = "q2", n_peaks: int = N_PEAKS,
+                counts=COUNTS, log=print) -> dict:
+    """The whole study of link ``link`` of ``rec`` on filleted mesh ``mesh`` (JSON-ready)."""
+    prep = prepare(rec, link, mesh, max(counts), log)
+    b = prep.basis
+    out = {"link": link, "mesh": mesh, "n_dofs": prep.fe.n_dofs,
+           "n_surface_nodes": len(b.surface), "n_columns": b.n_columns,
+           "n_stations": len(b.stations),
+           "station_spacing_m": {"min": float(np.diff(b.stations).min()),
+                                 "max": float(np.diff(b.stations).max())},
+           "angle_step_deg": float(np.degrees(b.angles[1] - b.angles[0])),
+           "n_steps": len(prep.c), "dt_s": prep.dt,
+           "rail_spread_max_m": float(ps.rail_contacts(prep.values)[1].max())}
+    out["interpolation"] = interpolation(prep, n_peaks, log)
+    out["dynamic"] = dynamic(prep, counts, log)
+    out["paper_mesh"] = paper_mesh(rec, prep.compact, prep.dt)
+    out["wall_s"] = prep.wall_s
+    out["peak_rss_gb"] = _peak_rss_gb()
+    return out
