@@ -15,7 +15,7 @@ from pathlib import Path
 from trackchain.io.files import json_ready, write_json
 from trackchain.io.results import read_results
 from trackchain.params import QUADRATIC_MESH_NAMES
-from trackchain.postproc.patch_study import COUNTS, N_PEAKS, route_study
+from trackchain.postproc.patch_study import COUNTS, N_PEAKS, SUBMODEL_SPOTS, route_study
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -26,10 +26,14 @@ def main(argv: list[str] | None = None) -> dict:
     ap.add_argument("--peaks", type=int, default=N_PEAKS, help="instants solved directly")
     ap.add_argument("--modes", default=",".join(map(str, COUNTS)),
                     help="the corrected route's mode counts, the last the reference")
+    ap.add_argument("--submodels", type=int, default=SUBMODEL_SPOTS,
+                    help="hottest spots checked by submodels (0: none)")
     ap.add_argument("--out", type=Path, default=Path("benchmarks/patch_route.json"))
     a = ap.parse_args(argv)
     if a.peaks < 1:
         ap.error(f"--peaks {a.peaks}: must be at least 1")
+    if not 0 <= a.submodels <= 10:
+        ap.error(f"--submodels {a.submodels}: must lie in [0, 10]")
     try:
         counts = tuple(sorted(int(x) for x in a.modes.split(",")))
     except ValueError:
@@ -43,7 +47,7 @@ def main(argv: list[str] | None = None) -> dict:
         ap.error(f"--link {a.link}: not a link of the run ({links[0]} ... {links[-1]})")
     if rec.every_step_patches is None:
         ap.error(f"{path}: no every_step_patches/ (a run of 2026-12-22 or later)")
-    out = route_study(rec, a.link, a.mesh, a.peaks, counts)
+    out = route_study(rec, a.link, a.mesh, a.peaks, counts, a.submodels)
     write_json(a.out, json_ready(out))
     print(f"wrote {a.out}")
     return out

@@ -39,7 +39,8 @@ def test_ffrf_run_writes_the_rigid_datasets_and_its_flexible_group(runs, tmp_pat
         names = set()
         f.visit(lambda n: names.add(n) if isinstance(f[n], h5py.Dataset) else None)
     ours = {n for n in names if not n.startswith(("flexible/", "every_step/",
-                                                  "every_step_loads/"))}
+                                                  "every_step_loads/",
+                                                  "every_step_patches/"))}
     assert ours == {n for n, _ in datasets(type(rigid))}
     fx = back.flexible
     n_steps = round(T_END / ffrf.info.dt) + 1

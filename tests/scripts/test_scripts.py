@@ -488,9 +488,13 @@ def test_patch_route_study_small(tmp_path):
     simulate_job(checked_params(p, 0.02, None), run, progress=False)
     out = tmp_path / "pr.json"
     res = load("patch_route_study").main([str(run), "--mesh", "q1", "--peaks", "2",
-                                          "--modes", "5,10", "--out", str(out)])
+                                          "--modes", "5,10", "--submodels", "1",
+                                          "--out", str(out)])
     assert len(res["interpolation"]["peaks"]) == 2
     assert json.loads(out.read_text())["link"] == 50
     assert res["interpolation"]["peak_error"]["max_abs"] < 0.5
     assert set(res["dynamic"]["named"]) == set(res["paper_mesh"])  # the same three names
     assert len(res["dynamic"]["hot_spots"]) == 10
+    assert res["dynamic"]["by_place"]["grouser-to-plate fillet"]["in_patch_zone"]
+    sub = res["submodels"][0]
+    assert "skipped" in sub or (len(sub["MPa"]) == 2 and sub["factor_on_global"] > 0)

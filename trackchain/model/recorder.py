@@ -26,7 +26,8 @@ from trackchain.kinematics import omega_body, rotation_from_ep
 from trackchain.model.contact.states import ContactForces, application_points
 from trackchain.model.coupling import Runner
 from trackchain.model.flexible import named_stresses
-from trackchain.postproc.patch_loads import PATCH_DTYPE, PATCH_NAMES, patch_record
+from trackchain.postproc.kernels import patch_step
+from trackchain.postproc.patch_loads import PATCH_DTYPE, PATCH_NAMES
 from trackchain.topology import CONTACT_KINDS, SIDES
 
 
@@ -364,6 +365,7 @@ class LoadRecorder:
         # where the contact loads act (postproc.patch_loads), single precision
         self.patches = np.zeros((len(rec.links), len(PATCH_NAMES), steps + 1), PATCH_DTYPE)
         self._patch_step = np.zeros((len(rec.links), len(PATCH_NAMES)))
+        self.link_brows = np.ascontiguousarray(self.brows[rec.link_rows])
         self.t: list[float] = []
 
     def record(self, t: float, coords: tuple, cf: ContactForces) -> None:
@@ -377,9 +379,10 @@ class LoadRecorder:
         self.setup.step(coords[0], coords[1], self.brows, ae, self.ae_index, cut_forces(r),
                         cf.per_kind, cf.moments, self.out[:, :, len(self.t)], self.bus,
                         given, Fg, Mg)
-        A = rotation_from_ep(coords[0][self.brows[self.rec.link_rows], 3:])
-        patch_record(A, cf.ground_points, cf.rail_contacts, self._patch_step)
-        self.patches[:, :, len(self.t)] = self._patch_step
+        if cf.ground_points is not None:  # (None: the zero forces before the first step)
+            patch_step(coords[0], self.link_brows, cf.ground_points, cf.rail_contacts,
+                       self._patch_step)
+            self.patches[:, :, len(self.t)] = self._patch_step
         self.t.append(t)
 
     def to_record(self) -> EveryStepLoads:

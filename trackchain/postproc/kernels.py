@@ -520,6 +520,30 @@ def compact_step(q, qt, brows, ae, ae_index, rev, bus, lrows, jrows, u0, u1, H0,
 
 
 @numba.njit(cache=True)
+def patch_step(q, rows, gpt, rails, out):
+    """One step of the contact points' record (:func:`trackchain.postproc.patch_loads
+    .patch_record`, compiled): out (L, 37) from the links' coordinates q[rows] (L rows of
+    (nb, 7)), the grouser points' forces gpt (L, 9, 3) and the rails' contact sums rails
+    (L, 2, 6), global; an out (37,) row of zeros where no force acts."""
+    A = np.empty((3, 3))
+    for li in range(len(rows)):
+        _rot(q[rows[li], 3:7], A)
+        o = out[li]
+        o[:] = 0.0
+        for p in range(gpt.shape[1]):
+            _add_mtv(A, gpt[li, p], o, 3 * p)
+        base = 3 * gpt.shape[1]
+        for r in range(2):
+            c = base + 5 * r
+            fn = rails[li, r, 0]
+            if fn > 0:
+                x = rails[li, r, 1] / fn
+                o[c] = x
+                o[c + 1] = math.sqrt(max(rails[li, r, 2] / fn - x * x, 0.0))
+            _add_mtv(A, rails[li, r, 3:6], o, c + 2)
+
+
+@numba.njit(cache=True)
 def duhamel_loop(P, V, Q, a11, a12, a21, a22, b11, b12, b21, b22):
     """modal_response.duhamel_recursive's recurrence over Q (n_t, n) into P, V (n_t, n)
     (rows 0 given), in its order of operations."""

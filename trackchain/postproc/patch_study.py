@@ -18,7 +18,12 @@ import numpy as np
 
 from trackchain.fe_link.convergence import _peak_rss_gb
 from trackchain.fe_link.link import build_link
-from trackchain.fe_link.patch_basis import PatchBasis, build_patch_basis, patch_zone
+from trackchain.fe_link.patch_basis import (
+    PatchBasis,
+    build_patch_basis,
+    centrifugal_fields,
+    patch_zone,
+)
 from trackchain.fe_link.quadratic_convergence import hot_spots, location_name
 from trackchain.fe_link.quadratic_link import (
     InertiaRelief,
@@ -32,7 +37,7 @@ from trackchain.fe_link.quadratic_link import (
 from trackchain.fe_link.stress import paper_measure, von_mises
 from trackchain.postproc import link_stress as ls
 from trackchain.postproc import patch_stress as ps
-from trackchain.postproc.every_link import expand
+from trackchain.postproc.every_link import centrifugal_coefficients, expand
 from trackchain.postproc.pipeline import element_picks
 
 N_PEAKS = 20  # the sampled instants: the history's largest peaks
@@ -225,9 +230,82 @@ def dynamic(prep: Prepared, counts=COUNTS, log=print) -> dict:
                        "ratio_dynamic_static": float(peaks[rep][i] / static_peak[i]),
                        "change_with_modes": {str(n): float(peaks[n][i] / peaks[ref][i] - 1)
                                              for n in counts}} for i in spots],
+        "by_place": by_place(p, prep.points, peaks[rep], static_peak, prep.sharp, prep.patch),
         "zones": {"sharp_nodes": int(prep.sharp.sum()), "patch_nodes": int(prep.patch.sum()),
                   "surface_nodes": len(prep.points)},
     }
+
+
+def by_place(link, points: np.ndarray, dynamic: np.ndarray, static: np.ndarray,
+             sharp: np.ndarray, patch: np.ndarray) -> dict:
+    """The largest dynamic peak (with the static peak there and the ratio) at each named
+    place of the link (:func:`location_name`) over the surface nodes off the sharp corners,
+    and whether it lies in a patch zone: the places the hot spots' rule leaves out (the
+    grouser-to-plate fillets lie within one patch width of the grouser tips) are read here."""
+    names = np.array([location_name(link, x) for x in points])
+    out = {}
+    for place in sorted(set(names)):
+        sel = np.flatnonzero((names == place) & ~sharp)
+        if not len(sel):
+            continue
+        i = sel[int(np.argmax(dynamic[sel]))]
+        out[place] = {"peak_dynamic_Pa": float(dynamic[i]), "peak_static_Pa": float(static[i]),
+                      "ratio_dynamic_static": float(dynamic[i] / static[i]),
+                      "point_m": points[i].tolist(), "in_patch_zone": bool(patch[i])}
+    return out
+
+
+SUBMODEL_SPOTS = 3  # the hottest spots checked by submodels
+SUBMODEL_SIZES = (0.001, 0.0007)  # m, the submodels' surface sizes (section 20's two finest)
+
+
+def submodel_check(prep: Prepared, spots: list[dict], n: int = SUBMODEL_SPOTS,
+                   sizes=SUBMODEL_SIZES, log=print) -> list[dict]:
+    """The ``n`` hottest spots of :func:`dynamic` resolved by submodels (section 20: an 8 mm
+    box of the CAD solid about the spot, its fillets at ``sizes``, driven by the global
+    field) at the instant of each spot's quasi-static peak (the direct solve of that step's
+    loads): the global mesh's value, the submodels', their last change and the factor
+    submodel / global that the spot's q2 values take. A spot with a surface-loaded node (a
+    patch or a wrench column's set) within the doubled box is skipped; the centrifugal body
+    load inside the box is left out (the rigid-body inertia of the whole load is in)."""
+    from trackchain.fe_link import submodel as sm
+    from trackchain.fe_link.quadratic_convergence import SPOT_RADIUS, SUBMODEL_HALF, spot_values
+
+    p, b = prep.link_params, prep.basis
+    peak, at, _ = ps.surface_von_mises(b, prep.c)
+    out = []
+    for spot in spots[:n]:
+        x = np.asarray(spot["point_m"])
+        i = int(np.argmin(np.linalg.norm(prep.points - x, axis=1)))
+        k = int(at[i])
+        f = ps.direct_loads(prep.fe, p, prep.com, prep.compact[k], prep.values[k])
+        body = centrifugal_fields(prep.fe, prep.com) @ centrifugal_coefficients(
+            prep.compact[k, -3:])  # left out: at most 4 g, about 1 N in the box
+        loaded = np.nonzero(np.abs((f - body).reshape(-1, 3)).max(1) > 0)[0]
+        near = np.all(np.abs(prep.fe.mesh.nodes[loaded] - x) <= 2 * SUBMODEL_HALF, axis=1)
+        row = {"where": spot["where"], "point_m": spot["point_m"], "time_s": float(prep.t[k])}
+        U = prep.solver.solve(f)  # (3n, 1)
+        _, S = surface_stresses(prep.fe, U)
+        row["global_MPa"] = float(spot_values(prep.points, von_mises(S[0]), x[None])[0] / 1e6)
+        u = U[:, 0]
+        if near.any():
+            row["skipped"] = "a loaded node lies within the doubled box"
+            out.append(row)
+            continue
+        vals = []
+        for size in sizes:
+            sub = sm.build_submodel(p.geometry, p.quadratic.fillet_radius, x, SUBMODEL_HALF,
+                                    size, min(4 * size, p.quadratic.q3))
+            us = sm.solve_submodel(sub, prep.fe, u, f)
+            vals.append(sm.spot_peak(sub, prep.fe.D, us, x, SPOT_RADIUS) / 1e6)
+        row.update({"sizes_m": list(sizes), "MPa": vals,
+                    "last_change": float(vals[-1] / vals[-2] - 1),
+                    "factor_on_global": float(vals[-1] / row["global_MPa"])})
+        log(f"submodel {row['where']} at t = {row['time_s']:.4f} s: global "
+            f"{row['global_MPa']:.0f}, submodels " + " / ".join(f"{v:.0f}" for v in vals)
+            + " MPa")
+        out.append(row)
+    return out
 
 
 def paper_mesh(rec, compact: np.ndarray, dt: float, n_modes: int = REPORTED_MODES) -> dict:
@@ -248,8 +326,9 @@ def paper_mesh(rec, compact: np.ndarray, dt: float, n_modes: int = REPORTED_MODE
 
 
 def route_study(rec, link: int = 50, mesh: str = "q2", n_peaks: int = N_PEAKS,
-                counts=COUNTS, log=print) -> dict:
-    """The whole study of link ``link`` of ``rec`` on filleted mesh ``mesh`` (JSON-ready)."""
+                counts=COUNTS, n_submodels: int = SUBMODEL_SPOTS, log=print) -> dict:
+    """The whole study of link ``link`` of ``rec`` on filleted mesh ``mesh`` (JSON-ready),
+    with ``n_submodels`` of the hottest spots checked by submodels (0: none)."""
     prep = prepare(rec, link, mesh, max(counts), log)
     b = prep.basis
     out = {"link": link, "mesh": mesh, "n_dofs": prep.fe.n_dofs,
@@ -262,6 +341,11 @@ def route_study(rec, link: int = 50, mesh: str = "q2", n_peaks: int = N_PEAKS,
            "rail_spread_max_m": float(ps.rail_contacts(prep.values)[1].max())}
     out["interpolation"] = interpolation(prep, n_peaks, log)
     out["dynamic"] = dynamic(prep, counts, log)
+    if n_submodels:
+        t0 = time.perf_counter()
+        out["submodels"] = submodel_check(prep, out["dynamic"]["hot_spots"], n_submodels,
+                                          log=log)
+        prep.wall_s["submodels"] = time.perf_counter() - t0
     out["paper_mesh"] = paper_mesh(rec, prep.compact, prep.dt)
     out["wall_s"] = prep.wall_s
     out["peak_rss_gb"] = _peak_rss_gb()
