@@ -1,6 +1,8 @@
-"""The patch route on a run's own contact points (docs/link-stress.md section 21): one link's
-quasi-static stress on the filleted tet10 link, the basis interpolation against direct FE
-solves at its largest peaks, the named locations beside the paper mesh's.
+"""One link's stress on the filleted link from the run's own contact points (the patch route).
+
+docs/link-stress.md section 21: its quasi-static and corrected stress on the filleted tet10
+link, the basis interpolation against direct FE solves at its largest peaks, the mode count,
+submodels at its hottest spots, the named locations beside the paper mesh's.
 
     python scripts/patch_route_study.py results/paper --link 50 --mesh q2 \\
         --modes 40,80,120 --out benchmarks/patch_route.json
