@@ -222,32 +222,32 @@ def read_results(path: str | Path) -> RunRecord:
                                   f"({info.dt:g} s) of the records' times")
         every = build(RunRecord, sub, info)
     flexible = _check_flexible(path, info, subs.get("flexible"), arrays["time"])
-    loads = subs.get("every_step_loads")
-    if loads is not None:
-        from trackchain.fe_link.quasi_static import compact_component_names
+    from trackchain.fe_link.quasi_static import compact_component_names
 
-        COMPACT_NAMES = compact_component_names()
-        t, every_n = loads["time"], round(info.output_dt / info.dt)
-        if (list(loads["link_number"]) != list(top.link_bodies)
-                or tuple(loads["names"]) != COMPACT_NAMES
-                or not np.array_equal(t[::every_n], arrays["time"])):
-            raise FileFormatError(f"{path}: group every_step_loads does not hold every "
-                                  f"link's components {COMPACT_NAMES[0]} ... at every step "
-                                  f"({info.dt:g} s) of the records' times")
-        loads = build(EveryStepLoads, loads, None)
-    patches = subs.get("every_step_patches")
-    if patches is not None:
-        if (list(patches["link_number"]) != list(top.link_bodies)
-                or tuple(patches["names"]) != PATCH_NAMES
-                or not np.array_equal(patches["time"][::round(info.output_dt / info.dt)],
-                                      arrays["time"])):
-            raise FileFormatError(f"{path}: group every_step_patches does not hold every "
-                                  f"link's values {PATCH_NAMES[0]} ... at every step "
-                                  f"({info.dt:g} s) of the records' times")
-        patches = build(EveryStepPatches, patches, None)
+    loads = _every_link_series(path, info, subs.get("every_step_loads"), arrays["time"],
+                               top.link_bodies, "every_step_loads", "components",
+                               compact_component_names(), EveryStepLoads)
+    patches = _every_link_series(path, info, subs.get("every_step_patches"), arrays["time"],
+                                 top.link_bodies, "every_step_patches", "values", PATCH_NAMES,
+                                 EveryStepPatches)
     return dataclasses.replace(build(RunRecord, arrays, info), every_step=every,
                                flexible=flexible, every_step_loads=loads,
                                every_step_patches=patches)
+
+
+def _every_link_series(path, info, sub: dict | None, times: np.ndarray, links, group: str,
+                       what: str, names: tuple, cls: type):
+    """An every-link, every-step group (``every_step_loads/``, ``every_step_patches/``) as a
+    record of ``cls``, checked to hold every link of the numbering, the ``names`` and every
+    step of the records' ``times``; None if absent, FileFormatError otherwise."""
+    if sub is None:
+        return None
+    if (list(sub["link_number"]) != list(links) or tuple(sub["names"]) != tuple(names)
+            or not np.array_equal(sub["time"][::round(info.output_dt / info.dt)], times)):
+        raise FileFormatError(f"{path}: group {group} does not hold every link's {what} "
+                              f"{names[0]} ... at every step ({info.dt:g} s) of the "
+                              "records' times")
+    return build(cls, sub, None)
 
 
 def _check_flexible(path, info, sub: dict | None, times: np.ndarray) -> FlexibleRecord | None:

@@ -34,11 +34,12 @@ from trackchain.fe_link.quadratic_link import (
     sharp_zone,
     surface_stresses,
 )
-from trackchain.fe_link.stress import paper_measure, von_mises
+from trackchain.fe_link.stress import von_mises
 from trackchain.postproc import link_stress as ls
 from trackchain.postproc import patch_stress as ps
 from trackchain.postproc.every_link import centrifugal_coefficients, expand
 from trackchain.postproc.pipeline import element_picks
+from trackchain.postproc.stress_routes import named_measures
 
 N_PEAKS = 20  # the sampled instants: the history's largest peaks
 PEAK_SEPARATION = 0.005  # s between two sampled peaks (distinct events)
@@ -59,11 +60,6 @@ def largest_peaks(step_max: np.ndarray, dt: float, n: int = N_PEAKS,
             if len(chosen) == n:
                 break
     return np.array(sorted(chosen), int)
-
-
-def _named(s: np.ndarray, picks) -> np.ndarray:
-    """The paper's measure (..., P) of the named points' stresses s (..., P, 6)."""
-    return np.stack([paper_measure(k)(s[..., j, :]) for j, k in enumerate(picks)], -1)
 
 
 @dataclass
@@ -87,6 +83,7 @@ class Prepared:
     sharp: np.ndarray
     patch: np.ndarray
     wall_s: dict
+    static_peak_step: np.ndarray | None = None  # each surface node's quasi-static peak step
 
     @property
     def dt(self) -> float:
@@ -128,6 +125,7 @@ def interpolation(prep: Prepared, n_peaks: int = N_PEAKS, log=print) -> dict:
     clear = ~(prep.sharp | prep.patch)
     t0 = time.perf_counter()
     peak, at, step_max = ps.surface_von_mises(b, c, mask=clear)
+    prep.static_peak_step = at
     prep.wall_s["quasi_static_history"] = time.perf_counter() - t0
     log(f"quasi-static history: {len(c)} steps over {len(b.surface)} surface nodes in "
         f"{prep.wall_s['quasi_static_history']:.0f} s")
@@ -137,7 +135,7 @@ def interpolation(prep: Prepared, n_peaks: int = N_PEAKS, log=print) -> dict:
                                               prep.values[k]) for k in steps])
     Ud = prep.solver.solve(direct)
     _, Sd = surface_stresses(prep.fe, Ud)
-    named_direct = _named(point_stresses(prep.fe, b.points, Ud), prep.picks)  # (n, P)
+    named_direct = named_measures(point_stresses(prep.fe, b.points, Ud), prep.picks)  # (n, P)
     prep.wall_s["direct_solves"] = time.perf_counter() - t0
     vm_d = von_mises(Sd)  # (n, ns)
     vm_i = von_mises(np.einsum("kj,jsi->ksi", c[steps], b.stresses))
@@ -147,7 +145,7 @@ def interpolation(prep: Prepared, n_peaks: int = N_PEAKS, log=print) -> dict:
     vm_d, vm_i = vm_d[:, clear], vm_i[:, clear]  # the results' places
     clear_pts = prep.points[clear]
     x, _, F = ps.rail_contacts(prep.values)
-    named_t = _named(np.einsum("tj,jpi->tpi", c, b.point_stresses), prep.picks)  # (n_t, P)
+    named_t = named_measures(np.einsum("tj,jpi->tpi", c, b.point_stresses), prep.picks)  # (n_t, P)
     named_err = (named_t[steps] - named_direct) / named_t.max(0)
     instants = []
     for i, k in enumerate(steps):
@@ -197,7 +195,7 @@ def dynamic(prep: Prepared, counts=COUNTS, log=print) -> dict:
     p, b, c, dt = prep.link_params, prep.basis, prep.c, prep.dt
     named_model = ps.stress_model(b, at_points=True)
     surface_model = ps.stress_model(b)
-    static_named = _named(ls.route_stress(named_model, "quasi_static", c, dt).at(
+    static_named = named_measures(ls.route_stress(named_model, "quasi_static", c, dt).at(
         range(len(prep.picks))), prep.picks).max(0)
     t0 = time.perf_counter()
     static_peak = ls.route_stress(surface_model, "quasi_static", c, dt).peaks()
@@ -205,7 +203,7 @@ def dynamic(prep: Prepared, counts=COUNTS, log=print) -> dict:
     named, peaks = {}, {}
     for n in counts:
         h = ls.route_stress(named_model, "corrected", c, dt, LOAD, n, P[:, :n])
-        named[n] = _named(h.at(range(len(prep.picks))), prep.picks).max(0)
+        named[n] = named_measures(h.at(range(len(prep.picks))), prep.picks).max(0)
         peaks[n] = ls.route_stress(surface_model, "corrected", c, dt, LOAD, n,
                                    P[:, :n]).peaks()
         log(f"corrected route, {n} modes: {time.perf_counter() - t0:.0f} s")
@@ -271,8 +269,10 @@ def submodel_check(prep: Prepared, spots: list[dict], n: int = SUBMODEL_SPOTS,
     from trackchain.fe_link import submodel as sm
     from trackchain.fe_link.quadratic_convergence import SPOT_RADIUS, SUBMODEL_HALF, spot_values
 
-    p, b = prep.link_params, prep.basis
-    peak, at, _ = ps.surface_von_mises(b, prep.c)
+    p = prep.link_params
+    at = prep.static_peak_step
+    if at is None:  # (interpolation() keeps it; the mask does not change the peaks' steps)
+        at = ps.surface_von_mises(prep.basis, prep.c)[1]
     out = []
     for spot in spots[:n]:
         x = np.asarray(spot["point_m"])
@@ -318,7 +318,7 @@ def paper_mesh(rec, compact: np.ndarray, dt: float, n_modes: int = REPORTED_MODE
     out = {}
     for route in ("corrected", "quasi_static"):
         s = ls.route_stress(model, route, c, dt, LOAD).at(list(picks.values()))
-        out[route] = _named(s, picks).max(0)
+        out[route] = named_measures(s, picks).max(0)
     return {k: {"peak_dynamic_Pa": float(out["corrected"][j]),
                 "peak_static_Pa": float(out["quasi_static"][j]),
                 "ratio_dynamic_static": float(out["corrected"][j] / out["quasi_static"][j])}
