@@ -6,6 +6,12 @@ submodels at its hottest spots, the named locations beside the paper mesh's.
 
     python scripts/patch_route_study.py results/paper --link 50 --mesh q2 \\
         --modes 40,80,120 --out benchmarks/patch_route.json
+
+With --every-link: every link of the run on the patch route, screened by the bound
+(section 22; --modes' last count), link --link also at every surface node (the check):
+
+    python scripts/patch_route_study.py results/paper --every-link \\
+        --out benchmarks/patch_every_link.json
 """
 
 from __future__ import annotations
@@ -17,7 +23,15 @@ from pathlib import Path
 from trackchain.io.files import json_ready, write_json
 from trackchain.io.results import read_results
 from trackchain.params import QUADRATIC_MESH_NAMES
-from trackchain.postproc.patch_study import COUNTS, N_PEAKS, SUBMODEL_SPOTS, route_study
+from trackchain.postproc.patch_study import (
+    COUNTS,
+    FATIGUE_SHARE,
+    N_PEAKS,
+    REPORTED_MODES,
+    SUBMODEL_SPOTS,
+    every_link_study,
+    route_study,
+)
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -30,7 +44,21 @@ def main(argv: list[str] | None = None) -> dict:
                     help="the corrected route's mode counts, the last the reference")
     ap.add_argument("--submodels", type=int, default=SUBMODEL_SPOTS,
                     help="hottest spots checked by submodels (0: none)")
-    ap.add_argument("--out", type=Path, default=Path("benchmarks/patch_route.json"))
+    ap.add_argument("--every-link", action="store_true",
+                    help="every link, screened (the --modes' last count; default "
+                    f"{REPORTED_MODES})")
+    ap.add_argument("--links", help="with --every-link: first,last (default all)")
+    ap.add_argument("--seeds", default="",
+                    help="with --every-link: the perturbed runs (simulated here), e.g. 1,2,3")
+    ap.add_argument("--check", default="50",
+                    help="with --every-link: links also counted at every node (e.g. 50,85)")
+    ap.add_argument("--fatigue-share", type=float, default=FATIGUE_SHARE,
+                    help="with --every-link: count the damage where the bound reaches this "
+                    "share of the place's peak (0: every node that can reach the cut-off)")
+    ap.add_argument("--cache", type=Path, default=None,
+                    help="with --every-link: keep the basis in this file (read if there)")
+    ap.add_argument("--out", type=Path, default=None,
+                    help="default benchmarks/patch_route.json (patch_every_link.json)")
     a = ap.parse_args(argv)
     if a.peaks < 1:
         ap.error(f"--peaks {a.peaks}: must be at least 1")
@@ -42,6 +70,26 @@ def main(argv: list[str] | None = None) -> dict:
         ap.error(f"--modes {a.modes!r}: comma-separated whole numbers")
     if not counts or counts[0] < 1 or counts[-1] > 400:
         ap.error(f"--modes {a.modes!r}: counts must lie in [1, 400]")
+    try:
+        seeds = tuple(int(x) for x in a.seeds.split(",") if x)
+    except ValueError:
+        seeds = (-1,)
+    if any(k < 1 for k in seeds):
+        ap.error(f"--seeds {a.seeds!r}: whole numbers from 1 (0 is the run itself)")
+    if not 0 <= a.fatigue_share < 1:
+        ap.error(f"--fatigue-share {a.fatigue_share:g}: must lie in [0, 1)")
+    try:
+        check = tuple(int(x) for x in a.check.split(",") if x)
+    except ValueError:
+        ap.error(f"--check {a.check!r}: comma-separated link numbers")
+    span = None
+    if a.links:
+        try:
+            span = tuple(int(x) for x in a.links.split(","))
+        except ValueError:
+            span = ()
+        if len(span) != 2 or span[0] > span[1]:
+            ap.error(f"--links {a.links!r}: first,last (whole numbers, first <= last)")
     path = a.run / "results.h5" if a.run.is_dir() else a.run
     rec = read_results(path)
     links = [int(k) for k in rec.contact.link_number]
@@ -49,9 +97,23 @@ def main(argv: list[str] | None = None) -> dict:
         ap.error(f"--link {a.link}: not a link of the run ({links[0]} ... {links[-1]})")
     if rec.every_step_patches is None:
         ap.error(f"{path}: no every_step_patches/ (a run of 2026-12-22 or later)")
-    out = route_study(rec, a.link, a.mesh, a.peaks, counts, a.submodels)
-    write_json(a.out, json_ready(out))
-    print(f"wrote {a.out}")
+    if a.every_link:
+        chosen = None
+        if span:
+            chosen = [k for k in links if span[0] <= k <= span[1]]
+            if not chosen:
+                ap.error(f"--links {a.links!r}: no link of the run ({links[0]} ... "
+                         f"{links[-1]})")
+        modes = counts[-1] if a.modes != ",".join(map(str, COUNTS)) else REPORTED_MODES
+        out = every_link_study(rec, a.mesh, modes, chosen, check, seeds,
+                               log=lambda m: print(m, flush=True),
+                               fatigue_share=a.fatigue_share, cache=a.cache)
+        target = a.out or Path("benchmarks/patch_every_link.json")
+    else:
+        out = route_study(rec, a.link, a.mesh, a.peaks, counts, a.submodels)
+        target = a.out or Path("benchmarks/patch_route.json")
+    write_json(target, json_ready(out))
+    print(f"wrote {target}")
     return out
 
 

@@ -2,6 +2,7 @@
 
 import importlib.util
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -439,6 +440,18 @@ def test_duty_cycle_study_small(tmp_path, capsys, tiny_duty):
     assert (run / "report.html").is_file() and (run / "figures" / "hot_spots.png").is_file()
     assert mod.main(["summary", str(tmp_path), "--out", str(out)]) == 2
     assert "life.json" in capsys.readouterr().err
+    # length: a run of one segment (here its one member: the pooled series is the member's)
+    assert mod.main(["length", str(run), "--out", str(out)]) == 2  # two segments
+    assert "flat, rough" in capsys.readouterr().err
+    one = tmp_path / "one"
+    shutil.copytree(run / "segments" / "flat-m0", one / "segments" / "flat-m0")
+    assert mod.main(["length", str(one), "--block", "0.01", "--out", str(out)]) == 0
+    length = json.loads(out.read_text())["length"]
+    conv = seg["convergence"]
+    assert length["members"] == 1 and length["counted_s"] == conv["counted_s"]
+    assert length["pooled"]["median_link"] == pytest.approx(conv["median_link_damage_per_km"])
+    assert mod.main(["length", str(one), "--block", "0", "--out", str(out)]) == 2
+    assert "--block 0" in capsys.readouterr().err
 
 
 def test_link_quadratic_study_refuses_bad_input(tmp_path, capsys):
@@ -498,3 +511,52 @@ def test_patch_route_study_small(tmp_path):
     assert res["dynamic"]["by_place"]["grouser-to-plate fillet"]["in_patch_zone"]
     sub = res["submodels"][0]
     assert "skipped" in sub or (len(sub["MPa"]) == 2 and sub["factor_on_global"] > 0)
+
+
+def test_patch_route_study_refuses_bad_links(tmp_path, capsys):
+    with pytest.raises(SystemExit):
+        load("patch_route_study").main([str(tmp_path), "--every-link", "--links", "3"])
+    assert "--links '3'" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        load("patch_route_study").main([str(tmp_path), "--every-link", "--seeds", "0,1"])
+    assert "--seeds '0,1'" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_patch_route_study_every_link_small(tmp_path):
+    """A 0.02 s run on a coarse filleted mesh, links 49-51 screened, link 50 also counted at
+    every node: the screen's places and hot spots are the every-node count's."""
+    from trackchain.app.jobs import checked_params, simulate_job
+    from trackchain.params import load_params, with_changes
+
+    run = tmp_path / "run"
+    p = with_changes(load_params(), link__quadratic__element_size=0.015,
+                     link__quadratic__q1=0.012)
+    simulate_job(checked_params(p, 0.02, None), run, progress=False)
+    out = tmp_path / "pe.json"
+    res = load("patch_route_study").main([str(run), "--mesh", "q1", "--every-link",
+                                          "--links", "49,51", "--modes", "10",
+                                          "--seeds", "1", "--fatigue-share", "0",
+                                          "--cache", str(tmp_path / "basis.pkl"),
+                                          "--out", str(out)])
+    assert sorted(json.loads(out.read_text())["links"]) == ["49", "50", "51"]
+    check = res["check"][0]
+    assert check["link"] == 50 and check["same_hot_spots"]
+    for row in check["places"].values():
+        assert abs(row["peak_dynamic_change"]) < 1e-6
+        assert abs(row["largest_static_change"]) < 1e-6
+    assert res["summary"]["links"] == 3
+    assert res["summary"]["most_damaged"] is not None
+    ens = res["ensemble"]
+    assert ens["members"] == [0, 1]
+    for row in ens["named"].values():
+        assert row["ratio_pooled"]["n"] == 6  # three links, two members
+    for row in check["places"].values():  # share 0: every damage is the every-node one
+        assert row["damage_dynamic_change"] == pytest.approx(0.0, abs=1e-6)
+    # the kept basis read again: the same link 50, the default share
+    again = load("patch_route_study").main([str(run), "--mesh", "q1", "--every-link",
+                                            "--links", "50,50", "--modes", "10",
+                                            "--cache", str(tmp_path / "basis.pkl"),
+                                            "--out", str(out)])
+    assert again["wall_s"]["basis_and_modes"] == res["wall_s"]["basis_and_modes"]
+    assert again["links"]["50"]["named_dynamic_Pa"] == res["links"]["50"]["named_dynamic_Pa"]

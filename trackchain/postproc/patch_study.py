@@ -350,3 +350,145 @@ def route_study(rec, link: int = 50, mesh: str = "q2", n_peaks: int = N_PEAKS,
     out["wall_s"] = prep.wall_s
     out["peak_rss_gb"] = _peak_rss_gb()
     return out
+
+
+FATIGUE_SHARE = 0.7  # the every-link study's fatigue screen (patch_every_link.screen_link)
+
+
+def every_link_study(rec, mesh: str = "q2", n_modes: int = REPORTED_MODES,
+                     links=None, check_links=(50,), seeds=(), log=print,
+                     fatigue_share: float = FATIGUE_SHARE, cache=None) -> dict:
+    """Every link of ``rec`` (or ``links``) on the patch route, screened by the bound
+    (:mod:`trackchain.postproc.patch_every_link`), with the run's S-N curve; the links
+    ``check_links`` also counted at every surface node off the sharp corners (the screen's
+    check: its places, hot spots and damage against the every-node count, and its cost);
+    with ``seeds`` also the perturbed runs of the same parameters (the ensemble's members,
+    :class:`trackchain.model.simulate.Perturbation`), simulated here, on the same basis;
+    ``cache`` a file (pickle) that keeps the basis, the surface points and zones between
+    studies of the same link, mesh and mode count (read if there, else written)."""
+    import pickle
+    from pathlib import Path
+
+    from trackchain.postproc import patch_every_link as pe
+
+    all_links = [int(k) for k in rec.every_step_loads.link_number]
+    links = all_links if links is None else [int(k) for k in links]
+    key = (repr(rec.params.link), mesh, n_modes)
+    kept = None
+    if cache is not None and Path(cache).is_file():
+        with open(cache, "rb") as f:
+            kept = pickle.load(f)
+        if kept.get("key") != key:
+            log(f"{cache}: a basis of another link, mesh or mode count: built again")
+            kept = None
+    if kept is None:
+        prep = prepare(rec, links[0], mesh, n_modes, log)
+        kept = {"key": key, "basis": prep.basis, "points": prep.points, "sharp": prep.sharp,
+                "patch": prep.patch, "picks": prep.picks, "wall_s": prep.wall_s}
+        if cache is not None:
+            from trackchain.io.files import atomic_path
+
+            with atomic_path(Path(cache)) as tmp, open(tmp, "wb") as f:
+                pickle.dump(kept, f, protocol=pickle.HIGHEST_PROTOCOL)
+    t = ps.link_series(rec, links[0])[0]
+    prep = _Kept(kept["basis"], rec.params.link, kept["picks"], kept["points"],
+                 kept["sharp"], kept["patch"], float(t[1] - t[0]), dict(kept["wall_s"]),
+                 fatigue_share)
+    b, p = prep.basis, prep.link_params
+    model, points_model = ps.stress_model(b), ps.stress_model(b, at_points=True)
+    picks = {k: j for j, k in enumerate(prep.picks)}
+    places = pe.Places.of(p, prep.points, prep.sharp, prep.patch)
+    setup = (prep, model, points_model, picks, places, pe.column_norms(model))
+    t_all = time.perf_counter()
+    tables, named, checks = _screen_run(rec, links, check_links, setup, log)
+    out = {"mesh": mesh, "n_modes": n_modes, "n_columns": b.n_columns,
+           "window_steps": pe.WINDOW, "fatigue_share": fatigue_share,
+           "summary": pe.summary(tables, named, tuple(picks), places),
+           "links": {str(k): _link_row(tables[k], named[k]) for k in links}, "check": checks}
+    if seeds:
+        from trackchain.model.simulate import Perturbation, run
+
+        members = {0: (tables, named)}
+        for seed in seeds:
+            t0 = time.perf_counter()
+            res = run(rec.params, progress=False, perturbation=Perturbation(int(seed)))
+            if not res.completed:
+                log(f"seed {seed}: the run failed ({res.message}); left out")
+                continue
+            log(f"seed {seed}: simulated in {time.perf_counter() - t0:.0f} s")
+            members[int(seed)] = _screen_run(res.record, links, (), setup, log)[:2]
+            del res
+        out["ensemble"] = pe.ensemble_summary(members, tuple(picks), places)
+    out["wall_s"] = dict(prep.wall_s, links=time.perf_counter() - t_all)
+    out["peak_rss_gb"] = _peak_rss_gb()
+    return out
+
+
+@dataclass
+class _Kept:
+    """What the every-link study needs of :class:`Prepared` (kept between studies)."""
+
+    basis: PatchBasis
+    link_params: object
+    picks: dict
+    points: np.ndarray
+    sharp: np.ndarray
+    patch: np.ndarray
+    dt: float
+    wall_s: dict
+    fatigue_share: float
+
+
+def _link_row(table: dict, named: tuple) -> dict:
+    """A link's JSON row: its places (without node indices), three hot spots, its cost."""
+    return {"places": {n: {f: v for f, v in row.items() if not f.endswith("node")}
+                       for n, row in table["places"].items()},
+            "hot_spots": table["hot_spots"][:3], "computed_nodes": table["computed_nodes"],
+            "counted_nodes": table["counted_nodes"], "wall_s": table["wall_s"],
+            "named_dynamic_Pa": named[0].tolist(), "named_static_Pa": named[1].tolist()}
+
+
+def _screen_run(rec, links, check_links, setup, log):
+    """Every link ``links`` of run record ``rec`` screened (``setup`` of
+    :func:`every_link_study`): their tables, named peaks and the every-node checks."""
+    from trackchain.postproc import patch_every_link as pe
+    from trackchain.postproc.every_link import link_results
+
+    prep, model, points_model, picks, places, vm_cols = setup
+    b, sn = prep.basis, rec.params.fatigue
+    tables, named, checks = {}, {}, []
+    for i, link in enumerate(links):
+        _, compact, values = ps.link_series(rec, link)
+        c = ps.coefficients(b, compact, values)
+        r = pe.screen_link(model, points_model, picks, c, prep.dt, places, sn,
+                           vm_columns=vm_cols, fatigue_share=prep.fatigue_share)
+        tables[link] = pe.link_table(r, places)
+        named[link] = (r.named_dynamic, r.named_static)
+        log(f"link {link} ({i + 1}/{len(links)}): {tables[link]['computed_nodes']} nodes "
+            f"computed, {tables[link]['counted_nodes']} counted, {r.wall_s:.1f} s")
+        if link not in check_links:
+            continue
+        t0 = time.perf_counter()
+        off = np.flatnonzero(~places.sharp)
+        full = link_results(pe.subset(model, off), c, prep.dt, pe.LOAD, {}, sn)
+        wall_full = time.perf_counter() - t0
+        n = len(places.points)
+        pd, pst, fd = np.full(n, -np.inf), np.full(n, -np.inf), np.zeros(n)
+        pd[off], pst[off], fd[off] = (full.peak_dynamic, full.peak_static,
+                                      full.fatigue_dynamic[:, 0])
+        worst = {}
+        for name, row in tables[link]["places"].items():
+            sel = np.flatnonzero((places.index == places.names.index(name)) & ~places.sharp)
+            d_full = fd[sel].max()
+            worst[name] = {
+                "peak_dynamic_change": float(row["peak_dynamic_Pa"] / pd[sel].max() - 1),
+                "largest_static_change": float(row["largest_static_Pa"] / pst[sel].max() - 1),
+                "damage_dynamic_change": (float(row["damage_dynamic"] / d_full - 1)
+                                          if 0 < d_full < np.inf else
+                                          float(row["damage_dynamic"] == d_full) - 1)}
+        spots = hot_spots(places.points, np.where(np.isfinite(pd), pd, 0.0), ~places.clear)
+        checks.append({"link": link, "every_node_wall_s": wall_full, "screened_wall_s": r.wall_s,
+                       "places": worst, "same_hot_spots": [
+                           s["node"] for s in tables[link]["hot_spots"]] == spots.tolist()})
+        log(f"link {link} at every node: {wall_full:.0f} s (screened {r.wall_s:.1f} s)")
+    return tables, named, checks

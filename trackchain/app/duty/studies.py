@@ -148,3 +148,92 @@ def run_summary(out: Path) -> dict:
             "link_life_km_median_over_links": life["link_life_km_median_over_links"],
             "by_segment": life["by_segment"], "named": life["named"],
             "segments": segs, "run_folder_MB": size / 1e6}
+
+
+LENGTH_PAIRS = ((5, 10), (10, 20), (15, 30), (20, 40), (30, 60))  # counted s: L against 2 L
+
+
+def _damage(v) -> np.ndarray:
+    """segment.json's damages (None: infinite) as floats."""
+    return np.nan_to_num(np.array(v, dtype=object).astype(float), nan=np.inf)
+
+
+def length_study(out: Path, block_s: float = 10.0) -> dict:
+    """The segment-length study of a one-segment duty-cycle run with members on their own
+    road realisations (benchmarks/duty_gravel_length.toml): per member the convergence of
+    :func:`convergence`; the members pooled (their damage summed over their kilometres: the
+    mission's estimate from all of them) at each counted length, and each measure at L
+    against 2 L; and the named elements' damage in consecutive blocks of ``block_s`` s of
+    counted driving (its increase over the block, per km), whose spread over the blocks
+    gives the standard error of a segment of length L as CV / sqrt(L / block_s) for
+    independent blocks, and the length for a 10 % standard error: per link (the median
+    CV over the links) and for the mean over the links (the chain's: every link drives the
+    same loop, so their mean is one estimate from 84 times the history)."""
+    from trackchain.app.duty.segment import read_status
+
+    members = []
+    for folder in sorted((out / "segments").iterdir()):
+        st = read_status(folder)
+        if st and st.get("snapshots"):
+            members.append(st)
+    if not members:
+        raise ValueError(f"{out}: no segment with snapshots")
+    names = sorted({m["segment"] for m in members})
+    if len(names) > 1:
+        raise ValueError(f"{out}: segments {', '.join(names)}: the length study reads a run "
+                         "of one segment (its members on their own roads)")
+    n = min(len(m["snapshots"]) for m in members)
+    s = np.array([x["counted_s"] for x in members[0]["snapshots"][:n]])
+    km = np.array([[x["distance_m"] / 1e3 for x in m["snapshots"][:n]] for m in members])
+    links = np.stack([[_damage(x["link_damage_per_km"]) for x in m["snapshots"][:n]]
+                      for m in members])  # (M, K, L) per km
+    named = np.stack([[_damage(x["named_damage_per_km"]) for x in m["snapshots"][:n]]
+                      for m in members])  # (M, K, L, P)
+    pooled_links = (links * km[:, :, None]).sum(0) / km.sum(0)[:, None]  # (K, L)
+    pooled_named = (named * km[:, :, None, None]).sum(0) / km.sum(0)[:, None, None]
+    series = {"median_link": np.median(pooled_links, 1), "weakest_link": pooled_links.max(1)}
+    for j in range(named.shape[3]):
+        series[f"named_{j}_largest"] = pooled_named[:, :, j].max(1)
+        series[f"named_{j}_median"] = np.median(pooled_named[:, :, j], 1)
+        # the links are alike (each drives the whole loop): their mean is the chain's
+        series[f"named_{j}_mean_over_links"] = pooled_named[:, :, j].mean(1)
+    pairs = {}
+    for a, b in LENGTH_PAIRS:
+        ia, ib = int(np.argmin(np.abs(s - a))), int(np.argmin(np.abs(s - b)))
+        if abs(s[ia] - a) <= 0.6 and abs(s[ib] - b) <= 0.6:
+            pairs[f"{a}_{b}"] = {k: (float(v[ib] / v[ia] - 1) if np.isfinite(v[ia])
+                                     and np.isfinite(v[ib]) and v[ia] > 0 else None)
+                                 for k, v in series.items()}
+    # blocks: the named elements' damage (per km x km: additive but for the residue)
+    blocks = {}
+    edges = np.arange(block_s, s[-1] + 1e-9, block_s)
+    idx = [int(np.argmin(np.abs(s - e))) for e in edges]
+    for j in range(named.shape[3]):
+        D = named[..., j] * km[:, :, None]  # (M, K, L) the damage so far
+        per = []
+        for m in range(len(members)):
+            prev_d, prev_km = np.zeros(D.shape[2]), 0.0
+            for i in idx:
+                per.append((D[m, i] - prev_d) / (km[m, i] - prev_km))
+                prev_d, prev_km = D[m, i], km[m, i]
+        B = np.array(per)  # (blocks, L): each block's damage per km, every link
+        finite = np.isfinite(B).all(0) & (B.mean(0) > 0)
+        cv = B[:, finite].std(0, ddof=1) / B[:, finite].mean(0) if len(B) > 1 else None
+        med = float(np.median(cv)) if cv is not None and len(cv) else None
+        total = B[:, finite].sum(1)
+        cv_total = float(total.std(ddof=1) / total.mean()) if med else None
+        blocks[f"named_{j}"] = {
+            "blocks": len(B), "links": int(finite.sum()), "cv_median_over_links": med,
+            "length_for_10pct_s": float(block_s * (med / 0.1) ** 2) if med else None,
+            "mean_over_links_cv": cv_total,
+            "mean_over_links_length_for_10pct_s": float(block_s * (cv_total / 0.1) ** 2)
+            if cv_total else None,
+            "mean_over_links_per_block": (total / B.shape[1]).tolist()}
+    return {"members": len(members), "counted_s": s.tolist(),
+            "pooled": {k: v.tolist() for k, v in series.items()},
+            "links_with_infinite_damage": np.isinf(links).sum(2).tolist(),
+            "L_against_2L": pairs, "blocks": blocks, "block_s": block_s,
+            "within_10pct_from_counted_s": {k: _within(s, v) for k, v in series.items()},
+            "per_member": [convergence(m["snapshots"]) for m in members],
+            "wall_s": [m.get("wall_s") for m in members],
+            "simulated_s": [m.get("simulated_s") for m in members]}
