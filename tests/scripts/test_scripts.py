@@ -438,6 +438,17 @@ def test_duty_cycle_study_small(tmp_path, capsys, tiny_duty):
     assert len(seg["convergence"]["median_link_damage_per_km"]) == 4
     assert set(data["summary"]["segments"]) == {"flat-m0", "rough-m0"}
     assert (run / "report.html").is_file() and (run / "figures" / "hot_spots.png").is_file()
+    # the typical link's life at a named element: 1 / the links' mean damage per km
+    import numpy as np
+
+    life = json.loads((run / "life.json").read_text())
+    npz = np.load(run / "life.npz")
+    for d in life["named"].values():
+        e = int(d["location"].split("element ")[1].split(" ")[0])
+        with np.errstate(divide="ignore"):
+            want = 1.0 / np.mean(1.0 / npz["life_km"][0, :, e].astype(float))
+        got = d["life_km_chain_mean"]["median"]  # None in JSON: infinite (no damage)
+        assert (got is None) if np.isinf(want) else got == pytest.approx(want, rel=1e-5)
     assert mod.main(["summary", str(tmp_path), "--out", str(out)]) == 2
     assert "life.json" in capsys.readouterr().err
     # length: a run of one segment (here its one member: the pooled series is the member's)

@@ -355,10 +355,13 @@ def mission_life(mission: Mission, out: Path, ensemble: int) -> dict:
     named = {}
     for j, name in enumerate(picks):
         e = int(elements[j])
+        with np.errstate(divide="ignore"):  # the typical link: the links are alike
+            chain = 1.0 / totals[:, :, e].mean(1)
         named[name] = {"location": location(e),
                        "life_km_weakest_link": _spread(lives[:, :, e].min(1)),
                        "life_km_static_weakest_link": _spread(life_static[:, :, e].min(1)),
-                       "life_km_median_over_links_member0": float(np.median(lives[0, :, e]))}
+                       "life_km_median_over_links_member0": float(np.median(lives[0, :, e])),
+                       "life_km_chain_mean": _spread(chain)}
     by_region = {}
     for r, region in enumerate(REGIONS):  # the weakest place of each part of the link
         sel = np.flatnonzero(mesh.region == r)

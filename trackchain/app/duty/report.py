@@ -73,8 +73,13 @@ def life_tables(life: dict) -> list[Table]:
                "the share is of the mission's damage per km at the weakest location.")
     t3 = Table("Named locations (the paper's elements)", [
         Row(name, "", f"{d['location']}: weakest link {_spread(d['life_km_weakest_link'])}",
-            f"static {_spread(d['life_km_static_weakest_link'])}")
-        for name, d in life["named"].items()])
+            f"static {_spread(d['life_km_static_weakest_link'])}",
+            reason="typical link (1 / the links' mean damage per km) "
+            f"{_spread(d['life_km_chain_mean'])}" if "life_km_chain_mean" in d else "")
+        for name, d in life["named"].items()],
+        note="Every link drives the same loop, so their spread in a short segment is mostly "
+        "the road's sampling; the typical link's life, of the links' mean damage, converges "
+        "with 84 times the history (docs/findings.md, 'Segments long enough?').")
     t_reg = Table("The weakest place of each part of the link", [
         Row(region, "", f"{_spread(d['life_km'])}", f"static {_km(d['life_km_static_member0'])}"
             f", without the cut-off {_km(d['life_km_no_cutoff_member0'])}",
