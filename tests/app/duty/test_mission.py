@@ -99,3 +99,28 @@ def test_the_weakest_place_breaks_ties_of_no_damage_by_miner_without_the_cut_off
     nocut = np.array([[1.0, 9.0], [0.5, 2.0]])
     assert weakest(life, nocut) == (0, 1)  # a finite life first
     assert weakest(np.full((2, 2), np.inf), nocut) == (1, 0)  # then the shortest without
+
+
+def test_the_report_draws_snapshots_with_infinite_damages(tiny_duty, tmp_path):
+    """segment.json keeps an infinite damage as null (finite_json): the report reads it back
+    as infinite (json_damage), not as a number to compare (a run of 2026-12-22 failed so)."""
+    import json
+    import shutil
+
+    from trackchain.app.duty.mission import LIFE_NPZ, jobs_of
+    from trackchain.app.duty.report import write_life_report
+    from trackchain.app.duty.segment import finite_json, json_damage
+    from trackchain.app.duty.spec import read_mission
+
+    assert np.array_equal(json_damage(finite_json([1.0, np.inf, 0.0])), [1.0, np.inf, 0.0])
+    run = tmp_path / "run"
+    shutil.copytree(tiny_duty[1], run)
+    seg = run / "segments" / "flat-m0" / "segment.json"
+    st = json.loads(seg.read_text())
+    st["snapshots"][-1]["link_damage_per_km"][1] = None
+    seg.write_text(json.dumps(st))
+    mission = read_mission(run / "duty_cycle.toml")
+    life = json.loads((run / "life.json").read_text())
+    jobs = [j for j in jobs_of(mission, run, 1) if j.member == 0]
+    md, html = write_life_report(mission, run, life, run / LIFE_NPZ, jobs)
+    assert Path(md).is_file() and (run / "figures" / "convergence.png").is_file()

@@ -106,7 +106,13 @@ def write_life_report(mission, out: Path, life: dict, life_npz: Path, jobs: list
     """The figures and report.md / report.html of a finished duty-cycle run in ``out``
     (its lives ``life_npz``; ``jobs`` the segments' first members, whose chassis and
     convergence are drawn)."""
-    from trackchain.app.duty.segment import RESULT, forward_speed, read_status, stress_setup
+    from trackchain.app.duty.segment import (
+        RESULT,
+        forward_speed,
+        json_damage,
+        read_status,
+        stress_setup,
+    )
     from trackchain.visuals import duty as fig
 
     figs = out / "figures"
@@ -135,8 +141,9 @@ def write_life_report(mission, out: Path, life: dict, life_npz: Path, jobs: list
         sn = st["snapshots"]
         if sn:
             conv.append((j.segment, np.array([s["counted_s"] for s in sn]),
-                         np.array([max(s["link_damage_per_km"]) for s in sn]),
-                         np.array([max(s["link_damage_per_km_half_residue"]) for s in sn])))
+                         np.array([json_damage(s["link_damage_per_km"]).max() for s in sn]),
+                         np.array([json_damage(s["link_damage_per_km_half_residue"]).max()
+                                   for s in sn])))
     figures.append(("Chassis speed by segment", fig.segment_speeds(
         speeds, [s.transient for s in mission.segments], figs / "segment_speeds.png")))
     if conv:

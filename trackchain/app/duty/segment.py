@@ -274,6 +274,11 @@ def finite_json(x):
     return x
 
 
+def json_damage(v) -> np.ndarray:
+    """Damages as :func:`finite_json` wrote them (None: infinite) back as floats."""
+    return np.nan_to_num(np.array(v, dtype=object).astype(float), nan=np.inf)
+
+
 def speed_check(chassis: np.ndarray, transient: float) -> dict | None:
     """The start-up rule's check: the chassis' mean forward speed (m/s, along its x axis)
     over the first and the second half of the counted window and their relative

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from trackchain.app.duty.segment import json_damage
 from trackchain.params import Params, with_changes
 
 LINK = 50  # the paper's reference link
@@ -103,14 +104,9 @@ def convergence(snaps: list[dict]) -> dict:
     primary measure), the weakest link's, the named elements' largest over the links, the
     links with an infinite damage (a cycle whose mean reaches R_m under Goodman), and for
     each measure the length from which it stays within 10 % of its last value."""
-    def damage(v):  # segment.json's None: an infinite damage
-        return np.array(v, dtype=object).astype(float) if v is not None else np.inf
-
     s = np.array([x["counted_s"] for x in snaps])
-    links = np.nan_to_num(np.stack([damage(x["link_damage_per_km"]) for x in snaps]),
-                          nan=np.inf)  # (K, L)
-    named = np.nan_to_num(np.stack([damage(x["named_damage_per_km"]) for x in snaps]),
-                          nan=np.inf)  # (K, L, P)
+    links = np.stack([json_damage(x["link_damage_per_km"]) for x in snaps])  # (K, L)
+    named = np.stack([json_damage(x["named_damage_per_km"]) for x in snaps])  # (K, L, P)
     med = np.median(links, 1)
     out = {"counted_s": s.tolist(), "median_link_damage_per_km": med.tolist(),
            "weakest_link_damage_per_km": links.max(1).tolist(),
@@ -153,11 +149,6 @@ def run_summary(out: Path) -> dict:
 LENGTH_PAIRS = ((5, 10), (10, 20), (15, 30), (20, 40), (30, 60))  # counted s: L against 2 L
 
 
-def _damage(v) -> np.ndarray:
-    """segment.json's damages (None: infinite) as floats."""
-    return np.nan_to_num(np.array(v, dtype=object).astype(float), nan=np.inf)
-
-
 def length_study(out: Path, block_s: float = 10.0) -> dict:
     """The segment-length study of a one-segment duty-cycle run with members on their own
     road realisations (benchmarks/duty_gravel_length.toml): per member the convergence of
@@ -185,9 +176,9 @@ def length_study(out: Path, block_s: float = 10.0) -> dict:
     n = min(len(m["snapshots"]) for m in members)
     s = np.array([x["counted_s"] for x in members[0]["snapshots"][:n]])
     km = np.array([[x["distance_m"] / 1e3 for x in m["snapshots"][:n]] for m in members])
-    links = np.stack([[_damage(x["link_damage_per_km"]) for x in m["snapshots"][:n]]
+    links = np.stack([[json_damage(x["link_damage_per_km"]) for x in m["snapshots"][:n]]
                       for m in members])  # (M, K, L) per km
-    named = np.stack([[_damage(x["named_damage_per_km"]) for x in m["snapshots"][:n]]
+    named = np.stack([[json_damage(x["named_damage_per_km"]) for x in m["snapshots"][:n]]
                       for m in members])  # (M, K, L, P)
     pooled_links = (links * km[:, :, None]).sum(0) / km.sum(0)[:, None]  # (K, L)
     pooled_named = (named * km[:, :, None, None]).sum(0) / km.sum(0)[:, None, None]
