@@ -211,14 +211,21 @@ class LinkResults:
     fatigue_static: np.ndarray | None
 
 
+def dynamic_coefficients(model: ls.LinkStressModel, c: np.ndarray, dt: float,
+                         load: str = "held") -> np.ndarray:
+    """The corrected route's dynamic coefficients X = P - Q / w^2 (n_t, n) of load components
+    c (n_t, J) at steps dt s (mode acceleration: the modal response less its static part)."""
+    Q = c @ model.W.T
+    P, _ = duhamel_recursive(dt, Q, model.omega, model.zeta, load=load)
+    return P - Q / model.omega**2
+
+
 def named_histories(model: ls.LinkStressModel, c: np.ndarray, dt: float, load: str,
                     picks: dict[str, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The corrected route's dynamic coefficients X = P - Q / w^2 (n_t, n) and the named
     elements' stresses (n_t, P, 6) Pa, dynamic (corrected) and static (sigma_qs), in double
     precision, for load components c (n_t, 39) at steps dt s."""
-    Q = c @ model.W.T
-    P, _ = duhamel_recursive(dt, Q, model.omega, model.zeta, load=load)
-    X = P - Q / model.omega**2  # the dynamic part's coefficients (mode acceleration)
+    X = dynamic_coefficients(model, c, dt, load)
     idx = list(picks.values())
     sta = np.einsum("tm,mei->tei", c, model.basis.stresses[:, idx])
     return X, sta + np.einsum("tm,mei->tei", X, model.stress_modes[:, idx]), sta

@@ -33,8 +33,12 @@ from trackchain.fe_link.quadratic_convergence import hot_spots, location_name
 from trackchain.fe_link.stress import von_mises
 from trackchain.params import Fatigue
 from trackchain.postproc import link_stress as ls
-from trackchain.postproc.every_link import fatigue_candidates, link_results, spread
-from trackchain.postproc.modal_response import duhamel_recursive
+from trackchain.postproc.every_link import (
+    dynamic_coefficients,
+    fatigue_candidates,
+    link_results,
+    spread,
+)
 
 WINDOW = 32  # steps a window of the bound (8 ms at the run's 2.5e-4 s)
 SEED = 16  # nodes of each place first counted (the largest bounds)
@@ -102,15 +106,6 @@ def peak_bounds(c: np.ndarray, X: np.ndarray, vm_static: np.ndarray, vm_modes: n
         ub_s[sel] = (von_mises(sa) + vs[:, sel]).max(0)
         ub_d[sel] = (von_mises(da) + vd[:, sel]).max(0)
     return ub_s, ub_d
-
-
-def dynamic_coefficients(model: ls.LinkStressModel, c: np.ndarray, dt: float,
-                         load: str = LOAD) -> np.ndarray:
-    """The corrected route's X = P - Q / w^2 (n_t, n) of coefficients c (n_t, J) (as
-    :func:`trackchain.postproc.every_link.named_histories`)."""
-    Q = c @ model.W.T
-    P, _ = duhamel_recursive(dt, Q, model.omega, model.zeta, load=load)
-    return P - Q / model.omega**2
 
 
 def subset(model: ls.LinkStressModel, nodes: np.ndarray) -> ls.LinkStressModel:
