@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 from trackchain.io.files import json_ready, write_json
@@ -32,6 +33,21 @@ from trackchain.postproc.patch_study import (
     every_link_study,
     route_study,
 )
+
+
+def perturbed(rec, seeds):
+    """(seed, run record) of each perturbed run of ``rec``'s parameters, simulated one at a
+    time (the ensemble's members, 1e-9 m shifts); a failed run is left out, said."""
+    from trackchain.model.simulate import Perturbation, run
+
+    for seed in seeds:
+        t0 = time.perf_counter()
+        res = run(rec.params, progress=False, perturbation=Perturbation(seed))
+        if not res.completed:
+            print(f"seed {seed}: the run failed ({res.message}); left out", flush=True)
+            continue
+        print(f"seed {seed}: simulated in {time.perf_counter() - t0:.0f} s", flush=True)
+        yield seed, res.record
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -105,7 +121,7 @@ def main(argv: list[str] | None = None) -> dict:
                 ap.error(f"--links {a.links!r}: no link of the run ({links[0]} ... "
                          f"{links[-1]})")
         modes = counts[-1] if a.modes != ",".join(map(str, COUNTS)) else REPORTED_MODES
-        out = every_link_study(rec, a.mesh, modes, chosen, check, seeds,
+        out = every_link_study(rec, a.mesh, modes, chosen, check, perturbed(rec, seeds),
                                log=lambda m: print(m, flush=True),
                                fatigue_share=a.fatigue_share, cache=a.cache)
         target = a.out or Path("benchmarks/patch_every_link.json")

@@ -356,14 +356,15 @@ FATIGUE_SHARE = 0.7  # the every-link study's fatigue screen (patch_every_link.s
 
 
 def every_link_study(rec, mesh: str = "q2", n_modes: int = REPORTED_MODES,
-                     links=None, check_links=(50,), seeds=(), log=print,
+                     links=None, check_links=(50,), members=(), log=print,
                      fatigue_share: float = FATIGUE_SHARE, cache=None) -> dict:
     """Every link of ``rec`` (or ``links``) on the patch route, screened by the bound
     (:mod:`trackchain.postproc.patch_every_link`), with the run's S-N curve; the links
     ``check_links`` also counted at every surface node off the sharp corners (the screen's
     check: its places, hot spots and damage against the every-node count, and its cost);
-    with ``seeds`` also the perturbed runs of the same parameters (the ensemble's members,
-    :class:`trackchain.model.simulate.Perturbation`), simulated here, on the same basis;
+    with ``members`` ((seed, run record) pairs, or an iterator of them: the ensemble's
+    perturbed runs of the same parameters, simulated by the caller) also those, on the
+    same basis;
     ``cache`` a file (pickle) that keeps the basis, the surface points and zones between
     studies of the same link, mesh and mode count (read if there, else written)."""
     import pickle
@@ -405,20 +406,11 @@ def every_link_study(rec, mesh: str = "q2", n_modes: int = REPORTED_MODES,
            "window_steps": pe.WINDOW, "fatigue_share": fatigue_share,
            "summary": pe.summary(tables, named, tuple(picks), places),
            "links": {str(k): _link_row(tables[k], named[k]) for k in links}, "check": checks}
-    if seeds:
-        from trackchain.model.simulate import Perturbation, run
-
-        members = {0: (tables, named)}
-        for seed in seeds:
-            t0 = time.perf_counter()
-            res = run(rec.params, progress=False, perturbation=Perturbation(int(seed)))
-            if not res.completed:
-                log(f"seed {seed}: the run failed ({res.message}); left out")
-                continue
-            log(f"seed {seed}: simulated in {time.perf_counter() - t0:.0f} s")
-            members[int(seed)] = _screen_run(res.record, links, (), setup, log)[:2]
-            del res
-        out["ensemble"] = pe.ensemble_summary(members, tuple(picks), places)
+    counted = {0: (tables, named)}
+    for seed, member in members:
+        counted[int(seed)] = _screen_run(member, links, (), setup, log)[:2]
+    if len(counted) > 1:
+        out["ensemble"] = pe.ensemble_summary(counted, tuple(picks), places)
     out["wall_s"] = dict(prep.wall_s, links=time.perf_counter() - t_all)
     out["peak_rss_gb"] = _peak_rss_gb()
     return out
