@@ -212,12 +212,19 @@ def screen_link(model: ls.LinkStressModel, points_model: ls.LinkStressModel,
                          work=work)
         peak_d[nodes], peak_s[nodes] = r.peak_dynamic, r.peak_static
         computed[nodes] = True
-        return r
+        if fatigue:
+            fat_d[nodes], fat_s[nodes] = r.fatigue_dynamic, r.fatigue_static
+            counted[nodes] = True
 
     off = ~places.sharp
+    if sn is not None:
+        fat_d, fat_s = np.zeros((N, 4)), np.zeros((N, 4))
+        take = fatigue_candidates(ub_d, ub_s, sn) & off  # the nodes that can reach the cut-off
+        if fatigue_share == 0 and take.any():  # counted first: their peaks come with them
+            compute(np.flatnonzero(take), True)
     first = []
     for p in range(len(places.names)):
-        at = np.flatnonzero((places.index == p) & off)
+        at = np.flatnonzero((places.index == p) & off & ~computed)
         first.extend(at[np.argsort(-ub_d[at])[:seed]].tolist())
     if first:
         compute(np.array(sorted(first)), False)
@@ -227,21 +234,15 @@ def screen_link(model: ls.LinkStressModel, points_model: ls.LinkStressModel,
         if not len(todo):
             break
         compute(np.sort(todo[np.argsort(-ub_d[todo])[:batch]]), False)
-    if sn is not None:  # the nodes whose bound can reach the cut-off (and the share)
-        fat_d, fat_s = np.zeros((N, 4)), np.zeros((N, 4))
-        take = fatigue_candidates(ub_d, ub_s, sn) & off
-        if fatigue_share > 0:
-            need = np.zeros(N)
-            for p in range(len(places.names)):
-                at = places.index == p
-                if (at & off).any():
-                    need[at] = fatigue_share * np.nanmax(peak_d[at & off])
-            take &= ub_d >= need
-        nodes = np.flatnonzero(take)
-        if len(nodes):
-            r = compute(nodes, True)
-            fat_d[nodes], fat_s[nodes] = r.fatigue_dynamic, r.fatigue_static
-            counted[nodes] = True
+    if sn is not None and fatigue_share > 0:  # of them, those that reach the share
+        need = np.zeros(N)
+        for p in range(len(places.names)):
+            at = places.index == p
+            if (at & off).any():
+                need[at] = fatigue_share * np.nanmax(peak_d[at & off])
+        take &= ub_d >= need
+        if take.any():
+            compute(np.flatnonzero(take), True)
     named = link_results(points_model, c, dt, LOAD, picks)
     return ScreenedLink(peak_d, peak_s, fat_d, fat_s, ub_d, ub_s, computed, counted,
                         named.named_dynamic, named.named_static, time.perf_counter() - t0)

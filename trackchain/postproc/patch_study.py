@@ -393,13 +393,12 @@ def every_link_study(rec, mesh: str = "q2", n_modes: int = REPORTED_MODES,
                 pickle.dump(kept, f, protocol=pickle.HIGHEST_PROTOCOL)
     t = ps.link_series(rec, links[0])[0]
     prep = _Kept(kept["basis"], rec.params.link, kept["picks"], kept["points"],
-                 kept["sharp"], kept["patch"], float(t[1] - t[0]), dict(kept["wall_s"]),
-                 fatigue_share)
+                 kept["sharp"], kept["patch"], float(t[1] - t[0]), dict(kept["wall_s"]))
     b, p = prep.basis, prep.link_params
     model, points_model = ps.stress_model(b), ps.stress_model(b, at_points=True)
     picks = {k: j for j, k in enumerate(prep.picks)}
     places = pe.Places.of(p, prep.points, prep.sharp, prep.patch)
-    setup = (prep, model, points_model, picks, places, pe.column_norms(model))
+    setup = (prep, model, points_model, picks, places, pe.column_norms(model), fatigue_share)
     t_all = time.perf_counter()
     tables, named, checks = _screen_run(rec, links, check_links, setup, log)
     out = {"mesh": mesh, "n_modes": n_modes, "n_columns": b.n_columns,
@@ -428,7 +427,6 @@ class _Kept:
     patch: np.ndarray
     dt: float
     wall_s: dict
-    fatigue_share: float
 
 
 def _link_row(table: dict, named: tuple) -> dict:
@@ -446,14 +444,14 @@ def _screen_run(rec, links, check_links, setup, log):
     from trackchain.postproc import patch_every_link as pe
     from trackchain.postproc.every_link import link_results
 
-    prep, model, points_model, picks, places, vm_cols = setup
+    prep, model, points_model, picks, places, vm_cols, share = setup
     b, sn = prep.basis, rec.params.fatigue
     tables, named, checks = {}, {}, []
     for i, link in enumerate(links):
         _, compact, values = ps.link_series(rec, link)
         c = ps.coefficients(b, compact, values)
         r = pe.screen_link(model, points_model, picks, c, prep.dt, places, sn,
-                           vm_columns=vm_cols, fatigue_share=prep.fatigue_share)
+                           vm_columns=vm_cols, fatigue_share=share)
         tables[link] = pe.link_table(r, places)
         named[link] = (r.named_dynamic, r.named_static)
         log(f"link {link} ({i + 1}/{len(links)}): {tables[link]['computed_nodes']} nodes "
@@ -461,26 +459,32 @@ def _screen_run(rec, links, check_links, setup, log):
         if link not in check_links:
             continue
         t0 = time.perf_counter()
-        off = np.flatnonzero(~places.sharp)
-        full = link_results(pe.subset(model, off), c, prep.dt, pe.LOAD, {}, sn)
+        off = ~places.sharp
+        full = link_results(pe.subset(model, np.flatnonzero(off)), c, prep.dt, pe.LOAD, {},
+                            sn)
         wall_full = time.perf_counter() - t0
         n = len(places.points)
-        pd, pst, fd = np.full(n, -np.inf), np.full(n, -np.inf), np.zeros(n)
-        pd[off], pst[off], fd[off] = (full.peak_dynamic, full.peak_static,
-                                      full.fatigue_dynamic[:, 0])
+        arrays = [np.full(n, np.nan), np.full(n, np.nan), np.zeros((n, 4)), np.zeros((n, 4))]
+        for a, v in zip(arrays, (full.peak_dynamic, full.peak_static, full.fatigue_dynamic,
+                                 full.fatigue_static)):
+            a[off] = v
+        every = pe.link_table(pe.ScreenedLink(*arrays, *arrays[:2], off, off,
+                                              r.named_dynamic, r.named_static, wall_full),
+                              places)
         worst = {}
         for name, row in tables[link]["places"].items():
-            sel = np.flatnonzero((places.index == places.names.index(name)) & ~places.sharp)
-            d_full = fd[sel].max()
+            ref = every["places"][name]
+            d_full = ref["damage_dynamic"]
             worst[name] = {
-                "peak_dynamic_change": float(row["peak_dynamic_Pa"] / pd[sel].max() - 1),
-                "largest_static_change": float(row["largest_static_Pa"] / pst[sel].max() - 1),
-                "damage_dynamic_change": (float(row["damage_dynamic"] / d_full - 1)
+                "peak_dynamic_change": row["peak_dynamic_Pa"] / ref["peak_dynamic_Pa"] - 1,
+                "largest_static_change": row["largest_static_Pa"] / ref["largest_static_Pa"]
+                - 1,
+                "damage_dynamic_change": (row["damage_dynamic"] / d_full - 1
                                           if 0 < d_full < np.inf else
                                           float(row["damage_dynamic"] == d_full) - 1)}
-        spots = hot_spots(places.points, np.where(np.isfinite(pd), pd, 0.0), ~places.clear)
         checks.append({"link": link, "every_node_wall_s": wall_full, "screened_wall_s": r.wall_s,
                        "places": worst, "same_hot_spots": [
-                           s["node"] for s in tables[link]["hot_spots"]] == spots.tolist()})
+                           s["node"] for s in tables[link]["hot_spots"]] == [
+                           s["node"] for s in every["hot_spots"]]})
         log(f"link {link} at every node: {wall_full:.0f} s (screened {r.wall_s:.1f} s)")
     return tables, named, checks
